@@ -1,0 +1,408 @@
+"""Scene files (TOML): one file, one simulation.  Parsed into plain frozen dataclasses.
+
+Every error is a :class:`SceneError` whose message starts with the offending key path, e.g.
+``patches[0].top.thickness: must be > 0, got -0.0003``.  Nothing here knows about a mesh or a
+solver back end; :mod:`meshes` checks what depends on the mesh (patches on element edges).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from formulation.laminate import make_section, place_layers
+
+CURVATURE_FORMS = ("exact", "simplified", "linear")
+EDGES = ("x=0", "x=L", "y=0", "y=W")
+ROLES = ("passive", "actuator", "sensor")
+ELECTRODES = ("element", "patch")
+FIELD_CONVENTIONS = ("E3=-V/h", "E3=+V/h")
+
+
+class SceneError(ValueError):
+    """A scene file problem: the message names the key and what is wrong."""
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float | None = None
+    e31: float | None = None
+    permittivity: float | None = None
+
+    @property
+    def is_piezo(self):
+        return self.e31 is not None and self.permittivity is not None
+
+
+@dataclass(frozen=True)
+class Layer:
+    material: str
+    thickness: float
+    role: str = "passive"
+    voltage: float = 0.0
+    electrode: str = "element"
+
+
+@dataclass(frozen=True)
+class Patch:
+    name: str
+    x: tuple
+    y: tuple
+    top: tuple = ()  # layers, innermost first
+    bottom: tuple = ()
+
+    def contains(self, x, y, tol=0.0):
+        return self.x[0] - tol <= x <= self.x[1] + tol and self.y[0] - tol <= y <= self.y[1] + tol
+
+
+@dataclass(frozen=True)
+class PointLoad:
+    at: tuple
+    force: tuple
+
+
+@dataclass(frozen=True)
+class OutputPoint:
+    name: str
+    at: tuple
+
+
+@dataclass(frozen=True)
+class Analysis:
+    kind: str = "static"
+    curvature: str = "exact"
+    load_steps: int = 10
+    quadrature: int = 5
+    field_convention: str = "E3=-V/h"
+    max_iterations: int = 25
+    tolerance: float = 1e-16  # on the energy norm |du.R|, relative to the step's first one
+    max_cutbacks: int = 12
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    nx: int
+    ny: int
+    mesher: str = "structured"
+
+
+@dataclass(frozen=True)
+class Scene:
+    title: str
+    length: float
+    width: float
+    materials: dict
+    base: Layer
+    patches: tuple
+    mesh: MeshSpec
+    clamped: tuple
+    pinned: tuple
+    point_loads: tuple
+    analysis: Analysis
+    outputs: tuple
+    path: str = ""
+    raw: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def has_piezo(self):
+        return any(lay.role in ("actuator", "sensor") for p in self.patches for lay in p.top + p.bottom)
+
+    @property
+    def has_sensors(self):
+        return any(lay.role == "sensor" for p in self.patches for lay in p.top + p.bottom)
+
+    def layer_dicts(self, layers, patch, side):
+        """Layer descriptions for :func:`formulation.laminate.place_layers`."""
+        out = []
+        for k, lay in enumerate(layers):
+            mat = self.materials[lay.material]
+            out.append(
+                dict(
+                    name=f"{patch}/{side}/{k}" if patch else "base",
+                    role=lay.role if patch else "base",
+                    thickness=lay.thickness,
+                    youngs_modulus=mat.youngs_modulus,
+                    poisson_ratio=mat.poisson_ratio,
+                    density=mat.density,
+                    e31=(mat.e31 or 0.0) if lay.role in ("actuator", "sensor") else 0.0,
+                    permittivity=(mat.permittivity or 0.0) if lay.role in ("actuator", "sensor") else 0.0,
+                    voltage=lay.voltage,
+                    electrode=lay.electrode,
+                    patch=patch,
+                )
+            )
+        return out
+
+    def section_of(self, patch_names):
+        """Section constants of the stack at a point covered by the named patches."""
+        base = self.layer_dicts((self.base,), "", "base")[0]
+        top, bottom = [], []
+        for p in self.patches:
+            if p.name in patch_names:
+                top += self.layer_dicts(p.top, p.name, "top")
+                bottom += self.layer_dicts(p.bottom, p.name, "bottom")
+        return make_section(place_layers(base, top, bottom))
+
+
+# --------------------------------------------------------------------------- validation helpers
+def _check_keys(table, allowed, where, required=()):
+    if not isinstance(table, dict):
+        raise SceneError(f"{where}: must be a table, got {type(table).__name__}")
+    for key in table:
+        if key not in allowed:
+            raise SceneError(f"{_join(where, key)}: unknown key (allowed: {', '.join(allowed)})")
+    for key in required:
+        if key not in table:
+            raise SceneError(f"{_join(where, key)}: missing")
+
+
+def _join(where, key):
+    return f"{where}.{key}" if where else key
+
+
+def _number(table, key, where, *, positive=False, default=None, required=True):
+    if key not in table:
+        if required and default is None:
+            raise SceneError(f"{_join(where, key)}: missing")
+        return default
+    val = table[key]
+    if isinstance(val, bool) or not isinstance(val, (int, float)):
+        raise SceneError(f"{_join(where, key)}: must be a number, got {val!r}")
+    val = float(val)
+    if not math.isfinite(val):
+        raise SceneError(f"{_join(where, key)}: must be finite, got {val}")
+    if positive and val <= 0:
+        raise SceneError(f"{_join(where, key)}: must be > 0, got {val:g}")
+    return val
+
+
+def _integer(table, key, where, default, minimum=1):
+    val = table.get(key, default)
+    if isinstance(val, bool) or not isinstance(val, int):
+        raise SceneError(f"{_join(where, key)}: must be an integer, got {val!r}")
+    if val < minimum:
+        raise SceneError(f"{_join(where, key)}: must be >= {minimum}, got {val}")
+    return val
+
+
+def _choice(table, key, where, choices, default):
+    val = table.get(key, default)
+    if val not in choices:
+        raise SceneError(f"{_join(where, key)}: must be one of {', '.join(map(repr, choices))}, got {val!r}")
+    return val
+
+
+def _vector(table, key, where, n):
+    val = table.get(key)
+    if val is None:
+        raise SceneError(f"{_join(where, key)}: missing")
+    if not isinstance(val, list) or len(val) != n or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in val):
+        raise SceneError(f"{_join(where, key)}: must be a list of {n} numbers, got {val!r}")
+    if not all(math.isfinite(v) for v in val):
+        raise SceneError(f"{_join(where, key)}: must be finite, got {val!r}")
+    return tuple(float(v) for v in val)
+
+
+def _interval(table, key, where, lo, hi):
+    a, b = _vector(table, key, where, 2)
+    tol = 1e-12 * (hi - lo)
+    if not b > a:
+        raise SceneError(f"{_join(where, key)}: must be increasing with positive width, got [{a:g}, {b:g}]")
+    if a < lo - tol or b > hi + tol:
+        raise SceneError(f"{_join(where, key)}: [{a:g}, {b:g}] lies outside the plate [{lo:g}, {hi:g}]")
+    return (max(a, lo), min(b, hi))
+
+
+def _point_on_plate(table, key, where, length, width):
+    x, y = _vector(table, key, where, 2)
+    tol = 1e-12 * max(length, width)
+    if not (-tol <= x <= length + tol and -tol <= y <= width + tol):
+        raise SceneError(f"{_join(where, key)}: point ({x:g}, {y:g}) is outside the plate [0, {length:g}] x [0, {width:g}]")
+    return (x, y)
+
+
+# --------------------------------------------------------------------------- the parser
+def _material(name, tab):
+    where = f"materials.{name}"
+    _check_keys(tab, ("youngs_modulus", "poisson_ratio", "density", "e31", "permittivity"), where)
+    E = _number(tab, "youngs_modulus", where, positive=True)
+    nu = _number(tab, "poisson_ratio", where)
+    if not -1.0 < nu < 0.5:
+        raise SceneError(f"{where}.poisson_ratio: must lie in (-1, 0.5), got {nu:g}")
+    rho = _number(tab, "density", where, required=False)
+    if rho is not None and rho < 0:
+        raise SceneError(f"{where}.density: must be >= 0, got {rho:g}")
+    e31 = _number(tab, "e31", where, required=False)
+    perm = _number(tab, "permittivity", where, required=False)
+    if perm is not None and perm <= 0:
+        raise SceneError(f"{where}.permittivity: must be > 0, got {perm:g}")
+    return Material(name, E, nu, rho, e31, perm)
+
+
+def _layer(tab, where, materials, allow_roles=True):
+    keys = ("material", "thickness", "role", "voltage", "electrode") if allow_roles else ("material", "thickness")
+    _check_keys(tab, keys, where, required=("material", "thickness"))
+    mat = tab["material"]
+    if mat not in materials:
+        raise SceneError(f"{where}.material: unknown material {mat!r} (defined: {', '.join(materials) or 'none'})")
+    h = _number(tab, "thickness", where, positive=True)
+    role = _choice(tab, "role", where, ROLES, "passive")
+    if role != "passive" and not materials[mat].is_piezo:
+        raise SceneError(f"{where}.role: a {role} needs a piezo material, but materials.{mat} has no e31 and permittivity")
+    if "voltage" in tab and role != "actuator":
+        raise SceneError(f"{where}.voltage: only an actuator takes a voltage (role is {role!r})")
+    if "electrode" in tab and role != "sensor":
+        raise SceneError(f"{where}.electrode: only a sensor has an electrode choice (role is {role!r})")
+    volt = _number(tab, "voltage", where, default=0.0) if role == "actuator" else 0.0
+    if role == "actuator" and "voltage" not in tab:
+        raise SceneError(f"{where}.voltage: missing for an actuator")
+    electrode = _choice(tab, "electrode", where, ELECTRODES, "element")
+    return Layer(mat, h, role, volt, electrode)
+
+
+def _side(tab, key, where, materials):
+    val = tab.get(key, [])
+    items = [val] if isinstance(val, dict) else val
+    if not isinstance(items, list):
+        raise SceneError(f"{where}.{key}: must be a layer table or a list of them")
+    return tuple(_layer(it, f"{where}.{key}" + (f"[{i}]" if len(items) > 1 else ""), materials) for i, it in enumerate(items))
+
+
+def parse_scene(data, path=""):
+    """Validate a scene dict (as read from TOML) and return a :class:`Scene`."""
+    _check_keys(
+        data,
+        ("title", "plate", "materials", "laminate", "patches", "mesh", "boundary", "loads", "analysis", "outputs"),
+        "",
+        required=("title", "plate", "materials", "laminate", "mesh"),
+    )
+    if not isinstance(data["title"], str):
+        raise SceneError("title: must be a string")
+    _check_keys(data["plate"], ("length", "width"), "plate", required=("length", "width"))
+    L = _number(data["plate"], "length", "plate", positive=True)
+    W = _number(data["plate"], "width", "plate", positive=True)
+
+    if not isinstance(data["materials"], dict) or not data["materials"]:
+        raise SceneError("materials: must define at least one material table")
+    materials = {name: _material(name, tab) for name, tab in data["materials"].items()}
+
+    _check_keys(data["laminate"], ("base",), "laminate", required=("base",))
+    base = _layer(data["laminate"]["base"], "laminate.base", materials, allow_roles=False)
+
+    patches = []
+    raw_patches = data.get("patches", [])
+    if not isinstance(raw_patches, list):
+        raise SceneError("patches: must be an array of tables ([[patches]])")
+    for i, tab in enumerate(raw_patches):
+        where = f"patches[{i}]"
+        _check_keys(tab, ("name", "x", "y", "top", "bottom"), where, required=("name", "x", "y"))
+        name = tab["name"]
+        if not isinstance(name, str) or not name or "/" in name:
+            raise SceneError(f"{where}.name: must be a non-empty string without '/', got {name!r}")
+        if any(p.name == name for p in patches):
+            raise SceneError(f"{where}.name: {name!r} is used by another patch")
+        top = _side(tab, "top", where, materials)
+        bottom = _side(tab, "bottom", where, materials)
+        if not top and not bottom:
+            raise SceneError(f"{where}: a patch needs a top or a bottom layer")
+        patches.append(Patch(name, _interval(tab, "x", where, 0.0, L), _interval(tab, "y", where, 0.0, W), top, bottom))
+    _check_overlaps(patches)
+
+    _check_keys(data["mesh"], ("nx", "ny", "mesher"), "mesh", required=("nx", "ny"))
+    mesh = MeshSpec(
+        _integer(data["mesh"], "nx", "mesh", 1),
+        _integer(data["mesh"], "ny", "mesh", 1),
+        _choice(data["mesh"], "mesher", "mesh", ("structured",), "structured"),
+    )
+
+    bnd = data.get("boundary", {})
+    _check_keys(bnd, ("clamped", "pinned"), "boundary")
+    supports = {}
+    for kind in ("clamped", "pinned"):
+        edges = bnd.get(kind, [])
+        if not isinstance(edges, list) or any(e not in EDGES for e in edges):
+            raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {edges!r}")
+        supports[kind] = tuple(edges)
+
+    loads = data.get("loads", {})
+    _check_keys(loads, ("point",), "loads")
+    point_loads = []
+    for i, tab in enumerate(loads.get("point", [])):
+        where = f"loads.point[{i}]"
+        _check_keys(tab, ("at", "force"), where, required=("at", "force"))
+        point_loads.append(PointLoad(_point_on_plate(tab, "at", where, L, W), _vector(tab, "force", where, 3)))
+
+    an = data.get("analysis", {})
+    _check_keys(an, tuple(Analysis.__dataclass_fields__), "analysis")
+    analysis = Analysis(
+        kind=_choice(an, "kind", "analysis", ("static",), "static"),
+        curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
+        load_steps=_integer(an, "load_steps", "analysis", 10),
+        quadrature=_integer(an, "quadrature", "analysis", 5),
+        field_convention=_choice(an, "field_convention", "analysis", FIELD_CONVENTIONS, "E3=-V/h"),
+        max_iterations=_integer(an, "max_iterations", "analysis", 25),
+        tolerance=_number(an, "tolerance", "analysis", positive=True, default=1e-16),
+        max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0),
+    )
+
+    outs = data.get("outputs", {})
+    _check_keys(outs, ("points",), "outputs")
+    outputs = []
+    for i, tab in enumerate(outs.get("points", [])):
+        where = f"outputs.points[{i}]"
+        _check_keys(tab, ("name", "at"), where, required=("name", "at"))
+        outputs.append(OutputPoint(str(tab["name"]), _point_on_plate(tab, "at", where, L, W)))
+
+    if not supports["clamped"] and not supports["pinned"]:
+        raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
+    if not point_loads and not any(lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
+        raise SceneError("loads: the scene has neither point loads nor actuator voltages")
+
+    return Scene(
+        title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
+        mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
+        analysis=analysis, outputs=tuple(outputs), path=str(path), raw=data,
+    )
+
+
+def _check_overlaps(patches):
+    """Overlapping patches may not both put layers on the same side (conflicting stacks)."""
+    for i, p in enumerate(patches):
+        for q in patches[i + 1:]:
+            ox = min(p.x[1], q.x[1]) - max(p.x[0], q.x[0])
+            oy = min(p.y[1], q.y[1]) - max(p.y[0], q.y[0])
+            if ox > 0 and oy > 0:
+                for side in ("top", "bottom"):
+                    if getattr(p, side) and getattr(q, side):
+                        raise SceneError(
+                            f"patches: {p.name!r} and {q.name!r} overlap and both put layers on the {side}; "
+                            "split them so that each region has one stack"
+                        )
+
+
+def load_scene(path, overrides=None):
+    """Read and validate a scene file.  ``overrides`` (dict of dicts) is merged over it."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    if overrides:
+        data = merge(data, overrides)
+    return parse_scene(data, path)
+
+
+def merge(base, over):
+    """Recursive dict merge (``over`` wins); lists are replaced, not merged."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out

@@ -1,0 +1,285 @@
+"""The direct ANCF model: element data from a scene, element kernels, sparse assembly.
+
+Layers of the maths, as in scikit-fem: mesh (:mod:`meshes.structured`) -> element
+(:mod:`formulation.shape`) -> basis at Gauss points (``Model.dN``) -> energy density
+(:mod:`verification.direct.kinematics`) -> element vectors/matrices (:func:`element_kernels`) ->
+assembly (:class:`Assembler`).
+
+Unknowns: 9 coordinates per node, [r, r_x, r_y] (global DOF 9*node + 3*kind + component), and
+one voltage per sensor electrode.  The total potential (electric enthalpy minus external work)
+
+    Pi(q, phi) = sum_e int_e [psi(eps_m, kappa; phi) - 1/2 sum_k permittivity_k E3_k^2 h_k] dA - F.q
+
+is stationary at equilibrium: dPi/dq = 0 (forces) and dPi/dphi_s = 0 (open-circuit sensors).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from formulation import shape
+from formulation.laminate import M_VOIGT, field_sign, piezo_resultants
+from meshes.structured import element_patches, scene_mesh
+from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi
+
+DERIVS = ("x", "y", "xx", "yy", "xy")  # the blocks of g, in order
+
+
+@dataclass
+class Electrode:
+    """One sensor voltage unknown: a layer on a patch, over one element or the whole patch."""
+
+    patch: str
+    layer: str
+    elements: list = field(default_factory=list)
+    per_element: bool = True
+
+
+@dataclass
+class Model:
+    scene: object
+    mesh: object
+    form: str
+    sign: float
+    W: np.ndarray  # (E, G) quadrature weight times element area
+    N: np.ndarray  # (E, G, 12) shape functions
+    dN: np.ndarray  # (E, G, 5, 12) d/dx, d/dy, d2/dx2, d2/dy2, d2/dxdy
+    n0: np.ndarray  # (E, G, 3) undeformed unit normal
+    A: np.ndarray  # (E, 3, 3)
+    B: np.ndarray
+    D: np.ndarray
+    n_act: np.ndarray  # (E, 3) actuator membrane resultant at full load
+    m_act: np.ndarray  # (E, 3) actuator moment resultant at full load
+    w_act: np.ndarray  # (E,) actuator electric energy density at full load (-1/2 perm E3^2 h)
+    cs: np.ndarray  # (E, S) sign * e31 of each sensor layer (0 = no sensor)
+    zs: np.ndarray  # (E, S) mid-height of each sensor layer
+    ks: np.ndarray  # (E, S) permittivity / thickness
+    sensor_dof: np.ndarray  # (E, S) electrode index, -1 = none
+    electrodes: list
+    sections: dict  # cover tuple -> Section
+    element_cover: list
+    q0: np.ndarray  # (9 * nodes,) reference configuration
+    fixed: np.ndarray  # sorted fixed q DOFs
+    f_ext: np.ndarray  # (9 * nodes,) external nodal forces at full load
+
+    @property
+    def num_q(self):
+        return 9 * self.mesh.num_nodes
+
+    @property
+    def num_phi(self):
+        return len(self.electrodes)
+
+    def element_dofs(self):
+        """(E, 36) global q DOFs of each element in local order 9*(node) + 3*kind + comp."""
+        return (9 * self.mesh.elements[:, :, None] + np.arange(9)[None, None, :]).reshape(-1, 36)
+
+
+def build_model(scene, mesh=None, form=None, quadrature=None):
+    """Element data for a scene: quadrature, laminate constants, sensors, supports, loads."""
+    mesh = mesh if mesh is not None else scene_mesh(scene)
+    form = form or scene.analysis.curvature
+    sign = field_sign(scene.analysis.field_convention)
+    xi, eta, wq = shape.gauss_rule_square(quadrature or scene.analysis.quadrature)
+    tab = shape.tabulate(xi, eta, mesh.l, mesh.w)
+    E = mesh.num_elements
+    W = wq[None, :] * (mesh.l * mesh.w)[:, None]
+    dN = np.stack([tab[d] for d in DERIVS], axis=2)
+
+    cover = element_patches(mesh, scene.patches)
+    sections = {c: scene.section_of(c) for c in sorted(set(cover))}
+    A, B, D = (np.array([getattr(sections[c], k) for c in cover]) for k in "ABD")
+    n_act, m_act, w_act = np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)
+    S = max((len(s.sensors) for s in sections.values()), default=0)
+    cs, zs, ks = np.zeros((E, S)), np.zeros((E, S)), np.zeros((E, S))
+    sensor_dof = -np.ones((E, S), dtype=int)
+    electrodes, patch_electrode = [], {}
+    for e, c in enumerate(cover):
+        sec = sections[c]
+        for lay in sec.actuators:
+            ne, me = piezo_resultants(lay, lay.voltage, sign)
+            n_act[e] += ne
+            m_act[e] += me
+            w_act[e] += -0.5 * lay.permittivity * lay.voltage**2 / lay.thickness
+        for j, lay in enumerate(sec.sensors):
+            cs[e, j], zs[e, j], ks[e, j] = sign * lay.e31, lay.z_mid, lay.permittivity / lay.thickness
+            if lay.electrode == "patch" and lay.name in patch_electrode:
+                k = patch_electrode[lay.name]
+            else:
+                k = len(electrodes)
+                electrodes.append(Electrode(lay.patch, lay.name, per_element=lay.electrode == "element"))
+                if lay.electrode == "patch":
+                    patch_electrode[lay.name] = k
+            electrodes[k].elements.append(e)
+            sensor_dof[e, j] = k
+
+    # reference configuration r = X, r_x = e_x, r_y = e_y
+    q0 = np.zeros((mesh.num_nodes, 9))
+    q0[:, 0:2] = mesh.nodes
+    q0[:, 3] = 1.0
+    q0[:, 7] = 1.0
+    q0 = q0.ravel()
+    qe0 = q0[(9 * mesh.elements[:, :, None] + np.arange(9)).reshape(E, 36)].reshape(E, 12, 3)
+    rx0 = np.einsum("ega,eai->egi", tab["x"], qe0)
+    ry0 = np.einsum("ega,eai->egi", tab["y"], qe0)
+    n0 = np.cross(rx0, ry0)
+    n0 /= np.linalg.norm(n0, axis=-1, keepdims=True)
+
+    fixed = []
+    for edge in scene.clamped:
+        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(9)).ravel())
+    for edge in scene.pinned:
+        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(3)).ravel())
+    fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=int)
+
+    f_ext = np.zeros(9 * mesh.num_nodes)
+    for load in scene.point_loads:
+        e, x, y = mesh.locate(load.at)
+        vals = shape.tabulate(np.array([x]), np.array([y]), mesh.l[e:e + 1], mesh.w[e:e + 1])[""][0, 0]
+        dofs = (9 * mesh.elements[e][:, None] + np.arange(9)).reshape(12, 3)
+        np.add.at(f_ext, dofs, vals[:, None] * np.asarray(load.force)[None, :])
+
+    return Model(scene, mesh, form, sign, W, tab[""], dN, n0, A, B, D, n_act, m_act, w_act, cs, zs, ks,
+                 sensor_dof, electrodes, sections, cover, q0, fixed, f_ext)
+
+
+def local_state(model, qe):
+    """g = (r_x, r_y, r_xx, r_yy, r_xy) at every Gauss point: (E, G, 15)."""
+    E, G = model.W.shape
+    return (model.dN.reshape(E, G * 5, 12) @ qe).reshape(E, G, 15)
+
+
+def element_kernels(model, qe, phie, lam, tangent=True):
+    """Energy, force and tangent of every element at coordinates qe (E, 12, 3), voltages phie (E, S).
+
+    Returns (energy (E,), f (E, 36 + S), K (E, 36 + S, 36 + S) or None); local order is the 36
+    coordinates (9 * node + 3 * kind + component) then the element's S sensor voltages.
+    """
+    E, G = model.W.shape
+    S = model.cs.shape[1]
+    g = local_state(model, qe)
+    eps, Je, He = epsilon_m(g)
+    kap, Jk = kappa(g, model.form, model.n0)
+    # piezo resultants: actuators (ramped by lam) and sensors (E3 = sign * phi / h)
+    cphi = model.cs * phie  # (E, S): sign * e31 * phi
+    n_e = lam * model.n_act + np.sum(cphi, 1)[:, None] * M_VOIGT
+    m_e = lam * model.m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT
+    A, B, D = (X[:, None] for X in (model.A, model.B, model.D))
+    val, Nres, Mres = psi(eps, kap, A, B, D, n_e[:, None], m_e[:, None])
+    w_elec = lam**2 * model.w_act - 0.5 * np.sum(model.ks * phie**2, 1)  # per area, constant over e
+    energy = np.sum(model.W * val, 1) + w_elec * model.W.sum(1)
+
+    # dpsi/dg = Je^T N + Jk^T M
+    dpsi = (Nres[..., None, :] @ Je)[..., 0, :] + (Mres[..., None, :] @ Jk)[..., 0, :]  # (E, G, 15)
+    # dpsi/dphi_j = -cs_j m.(eps - z_j kappa) - (perm/h)_j phi_j
+    meps, mkap = eps @ M_VOIGT, kap @ M_VOIGT  # (E, G)
+    dphi = -model.cs[:, None, :] * (meps[..., None] - model.zs[:, None, :] * mkap[..., None])
+    dphi -= (model.ks * phie)[:, None, :]
+    # W dN^T as (E, 12, G*5): contracts the Gauss point and derivative axes in one matmul
+    WdNT = np.transpose(model.W[:, :, None, None] * model.dN, (0, 3, 1, 2)).reshape(E, 12, G * 5)
+    f = np.empty((E, 36 + S))
+    f[:, :36] = (WdNT @ dpsi.reshape(E, G * 5, 3)).reshape(E, 36)
+    f[:, 36:] = np.sum(model.W[:, :, None] * dphi, 1)
+    if not tangent:
+        return energy, f, None
+
+    # d2psi/dg2 = Je^T (A Je - B Jk) + Jk^T (D Jk - B Je) + N.He + M.Hk
+    JeT, JkT = np.swapaxes(Je, -1, -2), np.swapaxes(Jk, -1, -2)
+    H = JeT @ (A @ Je - B @ Jk) + JkT @ (D @ Jk - B @ Je)
+    H += (Nres @ He.reshape(3, 225)).reshape(E, G, 15, 15) + kappa_hessian(g, model.form, Mres)
+    # K_(a i)(b j) = sum_g sum_pq W dN_pa H_(p i)(q j) dN_qb: first T = H dN over q, then over (g, p)
+    T = np.swapaxes(H.reshape(E, G, 15, 5, 3), -1, -2) @ model.dN[:, :, None]  # (E, G, (p i), j, b)
+    Kab = WdNT @ T.reshape(E, G * 5, 108)  # (E, a, (i j b))
+    K = np.zeros((E, 36 + S, 36 + S))
+    K[:, :36, :36] = np.transpose(Kab.reshape(E, 12, 3, 3, 12), (0, 1, 2, 4, 3)).reshape(E, 36, 36)
+    if S:
+        # d2psi/dg dphi_j = -cs_j (Je^T m - z_j Jk^T m)
+        mJe, mJk = M_VOIGT @ Je, M_VOIGT @ Jk  # (E, G, 15)
+        C = -model.cs[:, None, None, :] * (mJe[..., None] - model.zs[:, None, None, :] * mJk[..., None])
+        Kqp = (WdNT @ C.reshape(E, G * 5, 3 * S)).reshape(E, 36, S)
+        K[:, :36, 36:] = Kqp
+        K[:, 36:, :36] = np.swapaxes(Kqp, 1, 2)
+        area = model.W.sum(1)
+        K[:, 36:, 36:] = -(model.ks * area[:, None])[:, :, None] * np.eye(S)
+    return energy, f, K
+
+
+class Assembler:
+    """Sparse assembly with a fixed pattern: element entries -> CSR data by one bincount.
+
+    ``index`` (E, n) maps each element's local unknowns to global ones; -1 drops the entry
+    (a fixed coordinate, or an absent sensor).
+    """
+
+    def __init__(self, index, size):
+        self.index, self.size = index, size
+        E, n = index.shape
+        rows = np.repeat(index[:, :, None], n, axis=2).ravel()
+        cols = np.repeat(index[:, None, :], n, axis=1).ravel()
+        keep = (rows >= 0) & (cols >= 0)
+        self.keep = np.flatnonzero(keep)
+        key = rows[keep].astype(np.int64) * size + cols[keep]
+        uniq, self.slot = np.unique(key, return_inverse=True)
+        self.indices = (uniq % size).astype(np.int32)
+        self.indptr = np.searchsorted(uniq // size, np.arange(size + 1)).astype(np.int32)
+        self.vkeep = np.flatnonzero(index.ravel() >= 0)
+        self.vslot = index.ravel()[self.vkeep]
+
+    def vector(self, fe):
+        return np.bincount(self.vslot, weights=fe.ravel()[self.vkeep], minlength=self.size)
+
+    def matrix(self, Ke):
+        data = np.bincount(self.slot, weights=Ke.ravel()[self.keep], minlength=len(self.indices))
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.size, self.size))
+
+
+class System:
+    """The discrete problem on an unknown numbering: full (all q, then phi) or reduced (free q, then phi)."""
+
+    def __init__(self, model, reduced=True):
+        self.model = model
+        nq = model.num_q
+        free = np.ones(nq, dtype=bool)
+        if reduced:
+            free[model.fixed] = False
+        self.free = np.flatnonzero(free)
+        number = -np.ones(nq, dtype=int)
+        number[self.free] = np.arange(len(self.free))
+        self.nf = len(self.free)
+        self.size = self.nf + model.num_phi
+        edofs = model.element_dofs()
+        sdofs = np.where(model.sensor_dof >= 0, model.sensor_dof + self.nf, -1)
+        self.edofs = edofs
+        self.assembler = Assembler(np.concatenate([number[edofs], sdofs], axis=1), self.size)
+
+    def split(self, u):
+        """Full coordinates q (9 * nodes) and voltages phi from an unknown vector."""
+        q = self.model.q0.copy()
+        q[self.free] = u[: self.nf]
+        return q, u[self.nf:]
+
+    def initial(self):
+        return np.concatenate([self.model.q0[self.free], np.zeros(self.model.num_phi)])
+
+    def element_state(self, u):
+        q, phi = self.split(u)
+        qe = q[self.edofs].reshape(-1, 12, 3)
+        phie = np.where(self.model.sensor_dof >= 0, phi[np.maximum(self.model.sensor_dof, 0)] if len(phi) else 0.0, 0.0)
+        return qe, phie
+
+    def energy(self, u, lam):
+        qe, phie = self.element_state(u)
+        e, _, _ = element_kernels(self.model, qe, phie, lam, tangent=False)
+        q, _ = self.split(u)
+        return e.sum() - lam * self.model.f_ext @ q
+
+    def residual(self, u, lam, tangent=True):
+        """R = dPi/du and (optionally) K = d2Pi/du2 as CSR."""
+        qe, phie = self.element_state(u)
+        _, fe, Ke = element_kernels(self.model, qe, phie, lam, tangent=tangent)
+        R = self.assembler.vector(fe)
+        R[: self.nf] -= lam * self.model.f_ext[self.free]
+        return R, (self.assembler.matrix(Ke) if tangent else None)

@@ -1,0 +1,45 @@
+"""Post-processing of direct-back-end states: point displacements, sensor voltages, VTU fields."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formulation import shape
+
+
+def point_displacement(model, q, at):
+    """u = r - X at a point of the plate, interpolated with the element's shape functions."""
+    mesh = model.mesh
+    e, xi, eta = mesh.locate(at)
+    vals = shape.tabulate(np.array([xi]), np.array([eta]), mesh.l[e:e + 1], mesh.w[e:e + 1])[""][0, 0]
+    qe = q[(9 * mesh.elements[e][:, None] + np.arange(9)).ravel()].reshape(12, 3)
+    return vals @ qe - np.array([at[0], at[1], 0.0])
+
+
+def sensor_voltages(model, phi):
+    """Sensor voltages grouped by layer: {layer: {"electrode", "elements", "voltages"}}."""
+    out = {}
+    for k, el in enumerate(model.electrodes):
+        entry = out.setdefault(el.layer, {"patch": el.patch, "electrode": "element" if el.per_element else "patch",
+                                          "elements": [], "voltages": []})
+        if el.per_element:
+            entry["elements"].append(int(el.elements[0]))
+        else:
+            entry["elements"] = [int(e) for e in el.elements]
+        entry["voltages"].append(float(phi[k]))
+    return out
+
+
+def element_sensor_field(model, phi):
+    """Per element: voltage of its first sensor layer (0 where it has none), for ParaView."""
+    field = np.zeros(model.mesh.num_elements)
+    has = model.sensor_dof[:, 0] >= 0 if model.sensor_dof.shape[1] else np.zeros(model.mesh.num_elements, bool)
+    if has.any():
+        field[has] = phi[model.sensor_dof[has, 0]]
+    return field, has
+
+
+def nodal_displacements(model, q):
+    """Displacement r - X at the mesh nodes: (nodes, 3)."""
+    qn = q.reshape(-1, 9)
+    return qn[:, 0:3] - np.column_stack([model.mesh.nodes, np.zeros(model.mesh.num_nodes)])

@@ -1,0 +1,123 @@
+"""Static solver of the direct back end: Newton with the analytic tangent and load stepping.
+
+Forces and actuator voltages ramp together with the load factor lam in [0, 1].  Each step
+starts from the last converged state; when Newton fails (iteration limit, a non-finite value,
+a singular tangent) the increment is halved and retried, and after a success it grows back
+(doubling, never past the nominal step).  Convergence is judged on the energy norm
+|du . R| relative to the first iteration of the step (units of energy, so coordinates and
+voltages mix consistently).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from verification.direct.model import System, build_model
+
+
+class SolveError(RuntimeError):
+    """A solve that could not be completed; carries the partial result."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class StaticResult:
+    system: System
+    states: list = field(default_factory=list)  # (lam, u) of every converged step
+    iterations: list = field(default_factory=list)
+    cutbacks: int = 0
+    converged: bool = False
+    final_residual: float = float("nan")
+    timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
+    message: str = ""
+
+    @property
+    def u(self):
+        return self.states[-1][1]
+
+
+def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
+    """Newton iterations at a fixed load factor; returns (u, iterations, residual norm, e0) or raises.
+
+    Converged when |du.R| <= tolerance * max(e0, e_floor): e0 is this step's first |du.R|, e_floor
+    that of the first nominal step, so that tiny cut-back steps are not asked to beat round-off.
+    """
+    e0 = None
+    for it in range(1, settings.max_iterations + 1):
+        t0 = time.perf_counter()
+        R, K = system.residual(u, lam)
+        timing["assembly"] += time.perf_counter() - t0
+        rnorm = float(np.linalg.norm(R))
+        if not np.isfinite(rnorm):
+            raise FloatingPointError("non-finite residual")
+        if rnorm == 0.0:
+            return u, it - 1, rnorm, 0.0
+        t0 = time.perf_counter()
+        du = spla.spsolve(K.tocsc(), -R)
+        timing["linear_solve"] += time.perf_counter() - t0
+        if not np.all(np.isfinite(du)):
+            raise FloatingPointError("singular tangent")
+        energy = abs(float(du @ R))
+        e0 = energy if e0 is None else e0
+        u = u + du
+        if log:
+            log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
+        if energy <= settings.tolerance * max(e0, e_floor):
+            R, _ = system.residual(u, lam, tangent=False)
+            return u, it, float(np.linalg.norm(R)), e0
+    raise FloatingPointError(f"no convergence in {settings.max_iterations} iterations")
+
+
+def solve_static(scene, model=None, progress=True, stream=sys.stderr):
+    """Solve a static scene with the direct back end; raises SolveError on failure."""
+    t_start = time.perf_counter()
+    model = model or build_model(scene)
+    system = System(model, reduced=True)
+    settings = scene.analysis
+    res = StaticResult(system)
+    log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
+    u, lam = system.initial(), 0.0
+    nominal = 1.0 / settings.load_steps
+    dlam, cuts_in_a_row, e_floor = nominal, 0, 0.0
+    while lam < 1.0 - 1e-14:
+        target = min(1.0, lam + dlam)
+        # secant predictor from the last two converged states
+        guess = u
+        if len(res.states) >= 2:
+            (l1, u1), (l0, u0) = res.states[-1], res.states[-2]
+            guess = u1 + (target - l1) / (l1 - l0) * (u1 - u0)
+        try:
+            u_new, its, rnorm, e0 = newton(system, guess, target, settings, res.timing, log, e_floor)
+        except (FloatingPointError, RuntimeError) as exc:
+            res.cutbacks += 1
+            cuts_in_a_row += 1
+            if log:
+                log(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
+            if cuts_in_a_row > settings.max_cutbacks:
+                res.timing["total"] = time.perf_counter() - t_start
+                res.message = (f"static solve: Newton failed at load factor {target:.6f} after "
+                               f"{settings.max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
+                raise SolveError(res.message, res) from None
+            dlam /= 2.0
+            continue
+        u, lam = u_new, target
+        cuts_in_a_row = 0
+        if e_floor == 0.0:
+            e_floor = e0
+        res.states.append((lam, u.copy()))
+        res.iterations.append(its)
+        res.final_residual = rnorm
+        if log:
+            log(f"  load step {len(res.states):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
+        dlam = min(nominal, 2.0 * dlam)
+    res.converged = True
+    res.timing["total"] = time.perf_counter() - t_start
+    return res

@@ -1,0 +1,82 @@
+"""Result files shared by the back ends: result.json and a ParaView-readable VTU of the plate.
+
+Files are written to a temporary name and renamed, so a failed run never leaves a half-written
+file.  The shape of result.json is the contract between back ends and verification scripts.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+
+def atomic_write(path, write):
+    """Call write(tmp_path), then rename tmp_path to path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_json(path, data):
+    def write(tmp):
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, indent=1, allow_nan=False)
+            fh.write("\n")
+    atomic_write(path, write)
+
+
+def write_vtu(path, nodes, quads, point_data, cell_data):
+    """Plate mesh in the reference configuration with fields (warp by 'displacement' in ParaView)."""
+    import meshio
+
+    pts = np.column_stack([nodes, np.zeros(len(nodes))]) if nodes.shape[1] == 2 else nodes
+    mesh = meshio.Mesh(pts, [("quad", np.asarray(quads))], point_data=point_data,
+                       cell_data={k: [np.asarray(v)] for k, v in cell_data.items()})
+    atomic_write(path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+
+
+def result_dict(scene, backend, form, steps, sensor_voltages, solver, timing, extra=None):
+    out = {
+        "scene": {"title": scene.title, "path": scene.path},
+        "backend": backend,
+        "curvature": form,
+        "field_convention": scene.analysis.field_convention,
+        "steps": steps,
+        "sensor_voltages": sensor_voltages,
+        "solver": solver,
+        "timing": timing,
+    }
+    out.update(extra or {})
+    return out
+
+
+def summary_lines(result):
+    """A short human summary of a result dict."""
+    lines = [f"{result['scene']['title']}  [{result['backend']}, {result['curvature']} curvature]"]
+    last = result["steps"][-1] if result["steps"] else None
+    if last:
+        for p in last["points"]:
+            ux, uy, uz = p["displacement"]
+            lines.append(f"  {p['name']:>10s} at ({p['at'][0]:g}, {p['at'][1]:g}): "
+                         f"u = [{ux:+.6e}, {uy:+.6e}, {uz:+.6e}] m  (load factor {last['load_factor']:.4g})")
+    for layer, sv in result["sensor_voltages"].items():
+        v = np.asarray(sv["voltages"])
+        lines.append(f"  sensor {layer} ({sv['electrode']} electrode, {len(v)} voltage(s)): "
+                     f"min {v.min():+.6g} V, max {v.max():+.6g} V")
+    s, t = result["solver"], result["timing"]
+    lines.append(f"  {'converged' if s['converged'] else 'NOT converged'}: {s['load_steps']} load steps, "
+                 f"{s['cutbacks']} cut-backs, {sum(s['newton_iterations'])} Newton iterations, "
+                 f"final |R| = {s['final_residual']:.3e}")
+    lines.append(f"  wall time {t['total']:.3f} s (assembly {t['assembly']:.3f} s, linear solves {t['linear_solve']:.3f} s)")
+    return lines

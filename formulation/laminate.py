@@ -122,7 +122,7 @@ def make_section(layers):
     """Section constants of a placed stack."""
     A, B, D = laminate_abd(layers)
     densities = [lay.density for lay in layers]
-    mass = None if any(d is None for d in densities) else sum(d * lay.thickness for d, lay in zip(densities, layers))
+    mass = None if any(d is None for d in densities) else sum(d * lay.thickness for d, lay in zip(densities, layers, strict=True))
     return Section(layers=tuple(layers), A=A, B=B, D=D, mass_per_area=mass)
 
 

@@ -77,6 +77,6 @@ def summary_lines(result):
     s, t = result["solver"], result["timing"]
     lines.append(f"  {'converged' if s['converged'] else 'NOT converged'}: {s['load_steps']} load steps, "
                  f"{s['cutbacks']} cut-backs, {sum(s['newton_iterations'])} Newton iterations, "
-                 f"final |R| = {s['final_residual']:.3e}")
+                 f"final |R| = " + (f"{s['final_residual']:.3e}" if s["final_residual"] is not None else "n/a"))
     lines.append(f"  wall time {t['total']:.3f} s (assembly {t['assembly']:.3f} s, linear solves {t['linear_solve']:.3f} s)")
     return lines

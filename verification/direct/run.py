@@ -16,7 +16,7 @@ def result_of(scene, res):
     """The result dict of a (possibly partial) static solve."""
     model, system = res.system.model, res.system
     steps = []
-    for (lam, u), its in zip(res.states, res.iterations):
+    for (lam, u), its in zip(res.states, res.iterations, strict=True):
         q, _ = system.split(u)
         steps.append({
             "load_factor": lam,

@@ -49,8 +49,11 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
 
     Converged when |du.R| <= tolerance * max(e0, e_floor): e0 is this step's first |du.R|, e_floor
     that of the first nominal step, so that tiny cut-back steps are not asked to beat round-off.
+    Also converged when |du.R| has fallen below 1e-8 e0 and stagnates (no longer falls tenfold
+    per iteration): under a very small load the residual floor of the absolute coordinates
+    (~eps |K| |q|) stops the energy norm above tolerance * e0, and Newton is at round-off.
     """
-    e0 = None
+    e0 = e_prev = None
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
         R, K = system.residual(u, lam)
@@ -70,7 +73,9 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
         u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if energy <= settings.tolerance * max(e0, e_floor):
+        stagnant = e_prev is not None and energy <= 1e-8 * e0 and energy > 0.1 * e_prev
+        e_prev = energy
+        if energy <= settings.tolerance * max(e0, e_floor) or stagnant:
             R, _ = system.residual(u, lam, tangent=False)
             return u, it, float(np.linalg.norm(R)), e0
     raise FloatingPointError(f"no convergence in {settings.max_iterations} iterations")

@@ -104,34 +104,46 @@ def kappa_hessian(g, form, weights):
       sum_i weights_i d2kappa_i = s^-p sum w_i d2t_i - p s^-p-1 (dT ds + ds dT)
                                   + p (p+1) T s^-p-2 ds ds - p T s^-p-1 d2s,
     T = sum w_i t_i, dT = sum w_i dt_i.  Zero for the linear form.
+    The second derivatives of kappa in (r_xx, r_yy, r_xy) alone vanish, so only the rows and
+    columns of (r_x, r_y) are computed: a 6 x 6 block X and 6 x 3 blocks Y_i.
     """
     shape = g.shape[:-1]
+    out = np.zeros(shape + (15, 15))
     if form == "linear":
-        return np.zeros(shape + (15, 15))
+        return out
     p = _POWER[form]
     w = weights * _C
     n, jn = normal(g)
+    jn6 = jn[..., :6]  # dn/d(r_x, r_y)
+    jn6T = np.swapaxes(jn6, -1, -2)
     nbar = np.linalg.norm(n, axis=-1)
-    jnT = np.swapaxes(jn, -1, -2)
-    ds = (n[..., None, :] @ jn)[..., 0, :] / nbar[..., None]
-    # d2s = (Jn^T Jn + n.Hn) / s - ds ds / s
-    dds = (jnT @ jn + (n @ _HN.reshape(3, 225)).reshape(shape + (15, 15)) - ds[..., :, None] * ds[..., None, :])
-    dds /= nbar[..., None, None]
+    ds = (n[..., None, :] @ jn6)[..., 0, :] / nbar[..., None]
+    dsds = ds[..., :, None] * ds[..., None, :]
     abar = sum(w[..., i, None] * g[..., blk] for i, blk in enumerate(_SECOND))
-    T = np.zeros(shape)
-    dT = (abar[..., None, :] @ jn)[..., 0, :]
-    ddT = (abar @ _HN.reshape(3, 225)).reshape(shape + (15, 15))
-    for i, blk in enumerate(_SECOND):
-        T += w[..., i] * np.sum(g[..., blk] * n, -1)
-        dT[..., blk] += w[..., i, None] * n
-        ddT[..., blk, :] += w[..., i, None, None] * jn
-        ddT[..., :, blk] += w[..., i, None, None] * jnT
+    T = sum(w[..., i] * np.sum(g[..., blk] * n, -1) for i, blk in enumerate(_SECOND))
+    dT = (abar[..., None, :] @ jn6)[..., 0, :]
+
+    def cross_block(v):
+        """(v . d2n)[r_x, r_y] block: -[v]x in (r_x, r_y), [v]x in (r_y, r_x)."""
+        m = np.zeros(shape + (6, 6))
+        sk = skew(v)
+        m[..., 0:3, 3:6] = -sk
+        m[..., 3:6, 0:3] = sk
+        return m
+
     sp = nbar ** (-p)
+    c1, c2, c3 = p * sp / nbar, p * (p + 1) * T * sp / nbar**2, p * T * sp / nbar
+    # d2s = (Jn^T Jn + n.Hn - ds ds) / s on (r_x, r_y)
+    dds = (jn6T @ jn6 + cross_block(n) - dsds) / nbar[..., None, None]
     outer = dT[..., :, None] * ds[..., None, :]
-    return (sp[..., None, None] * ddT
-            - (p * sp / nbar)[..., None, None] * (outer + np.swapaxes(outer, -1, -2))
-            + (p * (p + 1) * T * sp / nbar**2)[..., None, None] * ds[..., :, None] * ds[..., None, :]
-            - (p * T * sp / nbar)[..., None, None] * dds)
+    out[..., :6, :6] = (sp[..., None, None] * cross_block(abar) - c1[..., None, None] * (outer + np.swapaxes(outer, -1, -2))
+                        + c2[..., None, None] * dsds - c3[..., None, None] * dds)
+    for i, blk in enumerate(_SECOND):
+        # d2/d(r_x, r_y) d a_i of w_i t_i s^-p: w_i s^-p dn/d(r_x, r_y) - c1 ds (w_i n)
+        Y = w[..., i, None, None] * (sp[..., None, None] * jn6T - c1[..., None, None] * ds[..., :, None] * n[..., None, :])
+        out[..., :6, blk] = Y
+        out[..., blk, :6] = np.swapaxes(Y, -1, -2)
+    return out
 
 
 def psi(eps, kap, A, B, D, n_e, m_e):

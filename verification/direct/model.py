@@ -186,10 +186,13 @@ def element_kernels(model, qe, phie, lam, tangent=True):
     if not tangent:
         return energy, f, None
 
-    # d2psi/dg2 = Je^T (A Je - B Jk) + Jk^T (D Jk - B Je) + N.He + M.Hk
-    JeT, JkT = np.swapaxes(Je, -1, -2), np.swapaxes(Jk, -1, -2)
-    H = JeT @ (A @ Je - B @ Jk) + JkT @ (D @ Jk - B @ Je)
-    H += (Nres @ He.reshape(3, 225)).reshape(E, G, 15, 15) + kappa_hessian(g, model.form, Mres)
+    # d2psi/dg2 = Je^T (A Je - B Jk) + Jk^T (D Jk - B Je) + N.He + M.Hk; eps_m depends on r_x, r_y only
+    Je6 = Je[..., :6]
+    H = np.swapaxes(Jk, -1, -2) @ (D @ Jk) + kappa_hessian(g, model.form, Mres)
+    BJ = np.swapaxes(Je6, -1, -2) @ (B @ Jk)  # (E, G, 6, 15)
+    H[..., :6, :] -= BJ
+    H[..., :, :6] -= np.swapaxes(BJ, -1, -2)
+    H[..., :6, :6] += np.swapaxes(Je6, -1, -2) @ (A @ Je6) + (Nres @ He[:, :6, :6].reshape(3, 36)).reshape(E, G, 6, 6)
     # K_(a i)(b j) = sum_g sum_pq W dN_pa H_(p i)(q j) dN_qb: first T = H dN over q, then over (g, p)
     T = np.swapaxes(H.reshape(E, G, 15, 5, 3), -1, -2) @ model.dN[:, :, None]  # (E, G, (p i), j, b)
     Kab = WdNT @ T.reshape(E, G * 5, 108)  # (E, a, (i j b))

@@ -51,9 +51,11 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
     that of the first nominal step, so that tiny cut-back steps are not asked to beat round-off.
     Also converged when |du.R| has fallen below 1e-8 e0 and stagnates (no longer falls tenfold
     per iteration): under a very small load the residual floor of the absolute coordinates
-    (~eps |K| |q|) stops the energy norm above tolerance * e0, and Newton is at round-off.
+    (~eps |K| |q|) stops the energy norm above tolerance * e0, and Newton is at round-off
+    (checked: max|R| below 100 eps max|K| max|q|).
     """
     e0 = e_prev = None
+    nf = system.nf
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
         R, K = system.residual(u, lam)
@@ -73,7 +75,10 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
         u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        stagnant = e_prev is not None and energy <= 1e-8 * e0 and energy > 0.1 * e_prev
+        # round-off floor of the residual: ~ eps |K| |q| (absolute coordinates)
+        floor = 100 * np.finfo(float).eps * np.abs(K.data).max() * np.abs(u[:nf]).max(initial=1.0)
+        stagnant = (e_prev is not None and energy <= 1e-8 * e0 and energy > 0.1 * e_prev
+                    and np.abs(R).max() <= floor)
         e_prev = energy
         if energy <= settings.tolerance * max(e0, e_floor) or stagnant:
             R, _ = system.residual(u, lam, tangent=False)

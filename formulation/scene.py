@@ -86,9 +86,26 @@ class Analysis:
 
 @dataclass(frozen=True)
 class MeshSpec:
-    nx: int
-    ny: int
+    """[mesh]: "structured" needs nx, ny; "gmsh" takes a target size or nx, ny (size L/nx, W/ny)."""
+
+    nx: int | None
+    ny: int | None
     mesher: str = "structured"
+    size: float | None = None  # gmsh: target element size (m) at x = 0, y = 0
+    grading: tuple = (1.0, 1.0)  # gmsh: target size at x = L (y = W) over that at x = 0 (y = 0)
+    snap_points: bool = True  # gmsh: loads and output points become mesh nodes
+    sliver_fraction: float = 0.1  # gmsh: refuse grid-line gaps below this fraction of the target size
+
+    def target_sizes(self, length, width):
+        """(hx, hy): target element sizes at x = 0 and y = 0 (gmsh)."""
+        if self.size is not None:
+            return self.size, self.size
+        return _graded_start(length, self.nx, self.grading[0]), _graded_start(width, self.ny, self.grading[1])
+
+
+def _graded_start(length, n, g):
+    """Start size h0 of h(x) = h0 g^(x/length) with int_0^length dx/h = n."""
+    return length / n if g == 1.0 else length * (1.0 - 1.0 / g) / (math.log(g) * n)
 
 
 @dataclass(frozen=True)
@@ -313,12 +330,7 @@ def parse_scene(data, path=""):
         patches.append(Patch(name, _interval(tab, "x", where, 0.0, L), _interval(tab, "y", where, 0.0, W), top, bottom))
     _check_overlaps(patches)
 
-    _check_keys(data["mesh"], ("nx", "ny", "mesher"), "mesh", required=("nx", "ny"))
-    mesh = MeshSpec(
-        _integer(data["mesh"], "nx", "mesh", 1),
-        _integer(data["mesh"], "ny", "mesh", 1),
-        _choice(data["mesh"], "mesher", "mesh", ("structured",), "structured"),
-    )
+    mesh = _mesh_spec(data["mesh"])
 
     bnd = data.get("boundary", {})
     _check_keys(bnd, ("clamped", "pinned"), "boundary")
@@ -368,6 +380,48 @@ def parse_scene(data, path=""):
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
         analysis=analysis, outputs=tuple(outputs), path=str(path), raw=data,
     )
+
+
+MESHERS = ("structured", "gmsh")
+GMSH_ONLY = ("size", "grading", "snap_points", "sliver_fraction")
+
+
+def _mesh_spec(tab):
+    """The [mesh] table: mesher, counts or target size, grading, point snapping, sliver limit."""
+    _check_keys(tab, ("mesher", "nx", "ny") + GMSH_ONLY, "mesh")
+    mesher = _choice(tab, "mesher", "mesh", MESHERS, "structured")
+    if mesher == "structured":
+        for key in GMSH_ONLY:
+            if key in tab:
+                raise SceneError(f"mesh.{key}: only used with mesher = \"gmsh\" (mesher is \"structured\")")
+        for key in ("nx", "ny"):
+            if key not in tab:
+                raise SceneError(f"mesh.{key}: missing (the structured mesher needs nx and ny)")
+        return MeshSpec(_integer(tab, "nx", "mesh", 1), _integer(tab, "ny", "mesh", 1), mesher)
+    if "size" in tab and ("nx" in tab or "ny" in tab):
+        raise SceneError("mesh.size: give either size or nx and ny, not both")
+    if "size" not in tab and not ("nx" in tab or "ny" in tab):
+        raise SceneError("mesh.size: missing (mesher = \"gmsh\" needs a target element size, or nx and ny)")
+    nx = ny = size = None
+    if "size" in tab:
+        size = _number(tab, "size", "mesh", positive=True)
+    else:
+        for key in ("nx", "ny"):
+            if key not in tab:
+                raise SceneError(f"mesh.{key}: missing (give nx and ny, or size)")
+        nx, ny = _integer(tab, "nx", "mesh", 1), _integer(tab, "ny", "mesh", 1)
+    grading = (1.0, 1.0)
+    if "grading" in tab:
+        grading = _vector(tab, "grading", "mesh", 2)
+        if not all(0.01 <= g <= 100.0 for g in grading):
+            raise SceneError(f"mesh.grading: each ratio must lie in [0.01, 100], got {list(grading)}")
+    snap = tab.get("snap_points", True)
+    if not isinstance(snap, bool):
+        raise SceneError(f"mesh.snap_points: must be true or false, got {snap!r}")
+    sliver = _number(tab, "sliver_fraction", "mesh", default=0.1)
+    if not 0.0 < sliver < 1.0:
+        raise SceneError(f"mesh.sliver_fraction: must lie in (0, 1), got {sliver:g}")
+    return MeshSpec(nx, ny, mesher, size, grading, snap, sliver)
 
 
 def _check_overlaps(patches):

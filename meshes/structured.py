@@ -3,6 +3,12 @@
 Nodes lie on the grid xs[i], ys[j] (any increasing sequences, so graded meshes work) and are
 numbered ``node = j * (nx + 1) + i`` (x fastest).  Element ``e = j * nx + i`` lists its nodes in
 the paper's order 1 (x0,y0), 2 (x1,y0), 3 (x1,y1), 4 (x0,y1), so its local xi runs along +x.
+
+A :class:`Mesh` made by :mod:`meshes.gmsh_mesh` also carries what its gmsh physical groups say:
+the patches covering each cell (``cell_patches``), the node pairs of each named plate edge
+(``edges``), the node of each snapped point (``points``) and the gmsh node and element tags.
+When present these are used instead of geometric tests (:func:`element_patches`,
+:meth:`Mesh.nodes_on_edge`): the group names are the contract between mesher and solvers.
 """
 
 from __future__ import annotations
@@ -23,6 +29,13 @@ class Mesh:
     origin: np.ndarray = field(repr=False)  # (E, 2) lower-left corner
     l: np.ndarray = field(repr=False)  # (E,) size along x
     w: np.ndarray = field(repr=False)  # (E,) size along y
+    # from gmsh physical groups (None on a structured mesh: geometry decides there)
+    cell_patches: tuple | None = field(default=None, repr=False, compare=False)  # (E,) tuples of patch names
+    edges: dict | None = field(default=None, repr=False, compare=False)  # "x=0" ... -> (K, 2) node ids
+    points: dict | None = field(default=None, repr=False, compare=False)  # physical point name -> node id
+    node_tags: np.ndarray | None = field(default=None, repr=False, compare=False)  # (N,) gmsh node tags
+    cell_tags: np.ndarray | None = field(default=None, repr=False, compare=False)  # (E,) gmsh element tags
+    groups: dict | None = field(default=None, repr=False, compare=False)  # physical name -> (dim, tag)
 
     @property
     def num_elements(self):
@@ -36,7 +49,11 @@ class Mesh:
         return self.origin + 0.5 * np.stack([self.l, self.w], axis=1)
 
     def nodes_on_edge(self, edge, length, width):
-        """Node ids on one plate edge ("x=0", "x=L", "y=0", "y=W")."""
+        """Node ids on one plate edge ("x=0", "x=L", "y=0", "y=W"); from the physical group if any."""
+        if self.edges is not None:
+            if edge not in self.edges:
+                raise SceneError(f"boundary: the mesh has no physical group {edge!r} (it has {', '.join(self.edges)})")
+            return np.unique(self.edges[edge])
         coord, value = {"x=0": (0, 0.0), "x=L": (0, length), "y=0": (1, 0.0), "y=W": (1, width)}[edge]
         tol = 1e-9 * max(length, width)
         return np.flatnonzero(np.abs(self.nodes[:, coord] - value) <= tol)
@@ -86,7 +103,9 @@ def grid_mesh(xs, ys):
 
 
 def patch_elements(mesh, patch):
-    """Ids of the elements whose centres lie in the patch rectangle."""
+    """Ids of the elements whose centres lie in the patch rectangle (its physical group on a gmsh mesh)."""
+    if mesh.cell_patches is not None:
+        return np.flatnonzero([patch.name in c for c in mesh.cell_patches])
     c = mesh.centers()
     return np.flatnonzero((c[:, 0] > patch.x[0]) & (c[:, 0] < patch.x[1]) & (c[:, 1] > patch.y[0]) & (c[:, 1] < patch.y[1]))
 
@@ -102,7 +121,7 @@ def check_patches_on_edges(patches, xs, ys):
                     raise SceneError(
                         f"patches[{k}].{key}: {v:g} is not on an element edge of the structured "
                         f"{len(xs) - 1} x {len(ys) - 1} mesh (edges every {step:g} m); move it, refine the mesh, "
-                        "or use the gmsh mesher (planned), which lifts this limit"
+                        "or use the gmsh mesher ([mesh] mesher = \"gmsh\"), which lifts this limit"
                     )
 
 
@@ -115,7 +134,21 @@ def scene_mesh(scene):
 
 
 def element_patches(mesh, patches):
-    """For each element, the names of the patches covering it (tuple, scene order)."""
+    """For each element, the names of the patches covering it (tuple, scene order).
+
+    On a mesh with ``cell_patches`` (gmsh physical groups) that assignment is returned, checked
+    against the scene: every patch needs its group, and the mesh may name no other patch.
+    """
+    if mesh.cell_patches is not None:
+        names = [p.name for p in patches]
+        known = set(mesh.groups) if mesh.groups is not None else set().union(*mesh.cell_patches)
+        for k, name in enumerate(names):
+            if name not in known:
+                raise SceneError(f"patches[{k}]: the mesh has no physical group {name!r}; mesh the scene again")
+        extra = set().union(*mesh.cell_patches) - set(names)
+        if extra:
+            raise SceneError(f"patches: the mesh tags cells with {', '.join(sorted(extra))}, which the scene does not define")
+        return [tuple(n for n in names if n in c) for c in mesh.cell_patches]
     cover = [[] for _ in range(mesh.num_elements)]
     for p in patches:
         for e in patch_elements(mesh, p):

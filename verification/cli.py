@@ -2,6 +2,7 @@
 
     ancf-plate run SCENE.toml [--backend direct] [--out DIR] [--curvature FORM] [--quiet]
     ancf-plate check SCENE.toml
+    ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
 
 Exit status: 0 success, 1 a solve that did not converge (last converged step saved), 2 bad input.
 """
@@ -18,12 +19,13 @@ BACKENDS = ("direct",)
 
 def _describe(scene):
     """What the scene contains and what the solve will build."""
-    from meshes.structured import element_patches, scene_mesh
+    from meshes import element_patches, mesh_for_scene
 
-    mesh = scene_mesh(scene)
+    mesh = mesh_for_scene(scene)
     cover = element_patches(mesh, scene.patches)
+    kind = f"structured mesh {scene.mesh.nx} x {scene.mesh.ny}" if scene.mesh.mesher == "structured" else "gmsh mesh"
     lines = [f"scene: {scene.title}", f"  plate {scene.length:g} m x {scene.width:g} m, "
-             f"structured mesh {scene.mesh.nx} x {scene.mesh.ny} = {mesh.num_elements} elements, {mesh.num_nodes} nodes"]
+             f"{kind} = {mesh.num_elements} elements, {mesh.num_nodes} nodes"]
     for name, m in scene.materials.items():
         piezo = f", e31 = {m.e31:g} C/m^2, permittivity = {m.permittivity:g} F/m" if m.is_piezo else ""
         rho = f", density = {m.density:g} kg/m^3" if m.density is not None else ", no density"
@@ -50,8 +52,7 @@ def _describe(scene):
         for p in scene.patches:
             for lay in p.top + p.bottom:
                 if lay.role == "sensor":
-                    from meshes.structured import patch_elements
-                    n_phi += len(patch_elements(mesh, p)) if lay.electrode == "element" else 1
+                    n_phi += sum(p.name in c for c in cover) if lay.electrode == "element" else 1
         lines.append(f"    electric unknowns: {n_phi} sensor voltage(s) ({n_sensor_el} sensor layer-elements)")
     else:
         lines.append("    electric unknowns: none (no sensor layers)")
@@ -81,6 +82,9 @@ def main(argv=None):
     run.add_argument("--quiet", action="store_true", help="no per-step progress")
     chk = sub.add_parser("check", help="validate a scene and describe the solve")
     chk.add_argument("scene")
+    msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
+    msh.add_argument("scene")
+    msh.add_argument("-o", "--output", default="mesh.msh", help="gmsh file (.msh); .vtu and .png are written beside it")
     args = parser.parse_args(argv)
 
     try:
@@ -89,8 +93,13 @@ def main(argv=None):
         if args.command == "check":
             print("\n".join(_describe(scene)))
             return 0
-        from meshes.structured import scene_mesh
-        scene_mesh(scene)  # mesh-dependent checks before any work
+        if args.command == "mesh":
+            from meshes.gmsh_mesh import write_mesh_files
+            mesh, paths = write_mesh_files(scene, args.output)
+            print(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes; wrote {', '.join(map(str, paths))}")
+            return 0
+        from meshes import mesh_for_scene
+        mesh_for_scene(scene)  # mesh-dependent checks before any work
     except SceneError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

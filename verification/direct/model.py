@@ -22,7 +22,7 @@ import scipy.sparse as sp
 
 from formulation import shape
 from formulation.laminate import M_VOIGT, field_sign, piezo_resultants
-from meshes.structured import element_patches, scene_mesh
+from meshes import element_patches, mesh_for_scene
 from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi
 
 DERIVS = ("x", "y", "xx", "yy", "xy")  # the blocks of g, in order
@@ -80,7 +80,7 @@ class Model:
 
 def build_model(scene, mesh=None, form=None, quadrature=None):
     """Element data for a scene: quadrature, laminate constants, sensors, supports, loads."""
-    mesh = mesh if mesh is not None else scene_mesh(scene)
+    mesh = mesh if mesh is not None else mesh_for_scene(scene)
     form = form or scene.analysis.curvature
     sign = field_sign(scene.analysis.field_convention)
     xi, eta, wq = shape.gauss_rule_square(quadrature or scene.analysis.quadrature)

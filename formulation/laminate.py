@@ -48,6 +48,7 @@ class PlacedLayer:
     voltage: float = 0.0  # prescribed, actuators only
     electrode: str = "element"  # sensors only
     patch: str = ""
+    history: str = "constant"  # actuators: name of the voltage's time history
 
     @property
     def thickness(self):

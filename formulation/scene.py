@@ -12,6 +12,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from formulation.histories import CONSTANT, parse_history
 from formulation.laminate import make_section, place_layers
 
 CURVATURE_FORMS = ("exact", "simplified", "linear")
@@ -46,6 +47,7 @@ class Layer:
     role: str = "passive"
     voltage: float = 0.0
     electrode: str = "element"
+    history: str = "constant"  # actuators: time history of the voltage (dynamic analyses)
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,7 @@ class Patch:
 class PointLoad:
     at: tuple
     force: tuple
+    history: str = "constant"  # time history of the force (dynamic analyses)
 
 
 @dataclass(frozen=True)
@@ -82,6 +85,17 @@ class Analysis:
     max_iterations: int = 25
     tolerance: float = 1e-16  # on the energy norm |du.R|, relative to the step's first one
     max_cutbacks: int = 12
+    # dynamic analyses (kind = "dynamic")
+    end_time: float = 0.0
+    time_step: float = 0.0
+    rho_inf: float = 1.0  # generalized-alpha spectral radius at infinite frequency (1 = no dissipation)
+    output_interval: float = 0.0  # 0: every step
+    adaptive: bool = False
+    error_tolerance: float = 1e-3  # adaptive: local error estimate relative to the step's displacement
+    min_time_step: float = 0.0  # 0: time_step / 2^max_cutbacks
+    initial: str = "rest"  # "rest" | "static" (static equilibrium under the loads at t = 0)
+    rayleigh_alpha: float = 0.0  # C = alpha M + beta K0
+    rayleigh_beta: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -122,6 +136,7 @@ class Scene:
     point_loads: tuple
     analysis: Analysis
     outputs: tuple
+    histories: dict = field(default_factory=dict)
     path: str = ""
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -132,6 +147,10 @@ class Scene:
     @property
     def has_sensors(self):
         return any(lay.role == "sensor" for p in self.patches for lay in p.top + p.bottom)
+
+    def history(self, name):
+        """The History called ``name`` ("constant" is always defined)."""
+        return self.histories.get(name, CONSTANT)
 
     def layer_dicts(self, layers, patch, side):
         """Layer descriptions for :func:`formulation.laminate.place_layers`."""
@@ -150,6 +169,7 @@ class Scene:
                     permittivity=(mat.permittivity or 0.0) if lay.role in ("actuator", "sensor") else 0.0,
                     voltage=lay.voltage,
                     electrode=lay.electrode,
+                    history=lay.history,
                     patch=patch,
                 )
             )
@@ -262,7 +282,7 @@ def _material(name, tab):
 
 
 def _layer(tab, where, materials, allow_roles=True):
-    keys = ("material", "thickness", "role", "voltage", "electrode") if allow_roles else ("material", "thickness")
+    keys = ("material", "thickness", "role", "voltage", "electrode", "history") if allow_roles else ("material", "thickness")
     _check_keys(tab, keys, where, required=("material", "thickness"))
     mat = tab["material"]
     if mat not in materials:
@@ -279,7 +299,12 @@ def _layer(tab, where, materials, allow_roles=True):
     if role == "actuator" and "voltage" not in tab:
         raise SceneError(f"{where}.voltage: missing for an actuator")
     electrode = _choice(tab, "electrode", where, ELECTRODES, "element")
-    return Layer(mat, h, role, volt, electrode)
+    if "history" in tab and role != "actuator":
+        raise SceneError(f"{where}.history: only an actuator voltage has a time history (role is {role!r})")
+    history = tab.get("history", "constant")
+    if not isinstance(history, str):
+        raise SceneError(f"{where}.history: must be the name of a [histories] table, got {history!r}")
+    return Layer(mat, h, role, volt, electrode, history)
 
 
 def _side(tab, key, where, materials):
@@ -294,7 +319,7 @@ def parse_scene(data, path=""):
     """Validate a scene dict (as read from TOML) and return a :class:`Scene`."""
     _check_keys(
         data,
-        ("title", "plate", "materials", "laminate", "patches", "mesh", "boundary", "loads", "analysis", "outputs"),
+        ("title", "plate", "materials", "laminate", "patches", "mesh", "boundary", "loads", "histories", "analysis", "outputs"),
         "",
         required=("title", "plate", "materials", "laminate", "mesh"),
     )
@@ -341,18 +366,30 @@ def parse_scene(data, path=""):
             raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {edges!r}")
         supports[kind] = tuple(edges)
 
+    histories = {}
+    raw_hist = data.get("histories", {})
+    if not isinstance(raw_hist, dict):
+        raise SceneError("histories: must be a table of [histories.NAME] tables")
+    for name, tab in raw_hist.items():
+        _check_keys(tab, tuple(tab), f"histories.{name}")
+
+        def error(key, msg, name=name):
+            raise SceneError(f"histories.{name}.{key}: {msg}")
+        histories[name] = parse_history(name, tab, error)
+
     loads = data.get("loads", {})
     _check_keys(loads, ("point",), "loads")
     point_loads = []
     for i, tab in enumerate(loads.get("point", [])):
         where = f"loads.point[{i}]"
-        _check_keys(tab, ("at", "force"), where, required=("at", "force"))
-        point_loads.append(PointLoad(_point_on_plate(tab, "at", where, L, W), _vector(tab, "force", where, 3)))
+        _check_keys(tab, ("at", "force", "history"), where, required=("at", "force"))
+        history = tab.get("history", "constant")
+        point_loads.append(PointLoad(_point_on_plate(tab, "at", where, L, W), _vector(tab, "force", where, 3), history))
 
     an = data.get("analysis", {})
     _check_keys(an, tuple(Analysis.__dataclass_fields__), "analysis")
     analysis = Analysis(
-        kind=_choice(an, "kind", "analysis", ("static",), "static"),
+        kind=_choice(an, "kind", "analysis", ("static", "dynamic"), "static"),
         curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
         load_steps=_integer(an, "load_steps", "analysis", 10),
         quadrature=_integer(an, "quadrature", "analysis", 5),
@@ -360,7 +397,9 @@ def parse_scene(data, path=""):
         max_iterations=_integer(an, "max_iterations", "analysis", 25),
         tolerance=_number(an, "tolerance", "analysis", positive=True, default=1e-16),
         max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0),
+        **_dynamic_settings(an),
     )
+    _check_histories(analysis, patches, point_loads, histories, materials, base)
 
     outs = data.get("outputs", {})
     _check_keys(outs, ("points",), "outputs")
@@ -378,8 +417,65 @@ def parse_scene(data, path=""):
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
-        analysis=analysis, outputs=tuple(outputs), path=str(path), raw=data,
+        analysis=analysis, outputs=tuple(outputs), histories=histories, path=str(path), raw=data,
     )
+
+
+DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
+                "initial", "rayleigh_alpha", "rayleigh_beta")
+
+
+def _dynamic_settings(an):
+    """[analysis] keys of a dynamic analysis; refused in a static one."""
+    kind = an.get("kind", "static")
+    if kind != "dynamic":
+        for key in DYNAMIC_KEYS:
+            if key in an:
+                raise SceneError(f"analysis.{key}: only for kind = \"dynamic\"")
+        return {}
+    out = {
+        "end_time": _number(an, "end_time", "analysis", positive=True),
+        "time_step": _number(an, "time_step", "analysis", positive=True),
+        "rho_inf": _number(an, "rho_inf", "analysis", default=1.0),
+        "output_interval": _number(an, "output_interval", "analysis", default=0.0),
+        "error_tolerance": _number(an, "error_tolerance", "analysis", positive=True, default=1e-3),
+        "min_time_step": _number(an, "min_time_step", "analysis", default=0.0),
+        "initial": _choice(an, "initial", "analysis", ("rest", "static"), "rest"),
+        "rayleigh_alpha": _number(an, "rayleigh_alpha", "analysis", default=0.0),
+        "rayleigh_beta": _number(an, "rayleigh_beta", "analysis", default=0.0),
+    }
+    adaptive = an.get("adaptive", False)
+    if not isinstance(adaptive, bool):
+        raise SceneError(f"analysis.adaptive: must be true or false, got {adaptive!r}")
+    out["adaptive"] = adaptive
+    if not 0.0 <= out["rho_inf"] <= 1.0:
+        raise SceneError(f"analysis.rho_inf: must lie in [0, 1], got {out['rho_inf']:g}")
+    for key in ("output_interval", "min_time_step", "rayleigh_alpha", "rayleigh_beta"):
+        if out[key] < 0:
+            raise SceneError(f"analysis.{key}: must be >= 0, got {out[key]:g}")
+    if out["time_step"] > out["end_time"]:
+        raise SceneError(f"analysis.time_step: {out['time_step']:g} s is longer than end_time {out['end_time']:g} s")
+    return out
+
+
+def _check_histories(analysis, patches, point_loads, histories, materials, base):
+    """Histories must exist and belong to dynamic scenes; dynamics needs every layer's density."""
+    refs = [(f"loads.point[{i}].history", ld.history) for i, ld in enumerate(point_loads)]
+    for i, p in enumerate(patches):
+        for side in ("top", "bottom"):
+            for lay in getattr(p, side):
+                if lay.role == "actuator":
+                    refs.append((f"patches[{i}].{side}.history", lay.history))
+    for where, name in refs:
+        if name != "constant" and analysis.kind != "dynamic":
+            raise SceneError(f"{where}: time histories need [analysis] kind = \"dynamic\"")
+        if name != "constant" and name not in histories:
+            raise SceneError(f"{where}: unknown history {name!r} (defined: {', '.join(histories) or 'none'})")
+    if analysis.kind == "dynamic":
+        used = {base.material} | {lay.material for p in patches for lay in p.top + p.bottom}
+        for name in sorted(used):
+            if materials[name].density is None:
+                raise SceneError(f"materials.{name}.density: required for a dynamic analysis")
 
 
 MESHERS = ("structured", "gmsh")

@@ -22,6 +22,9 @@ def atomic_write(path, write):
     os.close(fd)
     try:
         write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -44,6 +47,29 @@ def write_vtu(path, nodes, quads, point_data, cell_data):
     mesh = meshio.Mesh(pts, [("quad", np.asarray(quads))], point_data=point_data,
                        cell_data={k: [np.asarray(v)] for k, v in cell_data.items()})
     atomic_write(path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
+
+
+def write_csv(path, columns, rows):
+    def write(tmp):
+        with open(tmp, "w") as fh:
+            fh.write(",".join(f'"{c}"' if "," in c else c for c in columns) + "\n")
+            for row in rows:
+                fh.write(",".join(repr(float(v)) for v in row) + "\n")
+    atomic_write(path, write)
+
+
+def write_time_series(path, nodes, quads, frames):
+    """XDMF (inline XML data, no HDF5 needed) with one time step per frame (t, point_data, cell_data)."""
+    import meshio
+
+    pts = np.column_stack([nodes, np.zeros(len(nodes))])
+
+    def write(tmp):
+        with meshio.xdmf.TimeSeriesWriter(tmp, data_format="XML") as w:
+            w.write_points_cells(pts, [("quad", np.asarray(quads))])
+            for t, pdata, cdata in frames:
+                w.write_data(t, point_data=pdata, cell_data={k: [np.asarray(v)] for k, v in cdata.items()})
+    atomic_write(path, write)
 
 
 def result_dict(scene, backend, form, steps, sensor_voltages, solver, timing, extra=None):

@@ -64,6 +64,9 @@ class Model:
     q0: np.ndarray  # (9 * nodes,) reference configuration
     fixed: np.ndarray  # sorted fixed q DOFs
     f_ext: np.ndarray  # (9 * nodes,) external nodal forces at full load
+    # per time history (dynamics): history name -> (n_act, m_act, w_act) and -> nodal forces
+    actuator_groups: dict = field(default_factory=dict)
+    load_groups: dict = field(default_factory=dict)
 
     @property
     def num_q(self):
@@ -93,6 +96,7 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
     sections = {c: scene.section_of(c) for c in sorted(set(cover))}
     A, B, D = (np.array([getattr(sections[c], k) for c in cover]) for k in "ABD")
     n_act, m_act, w_act = np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)
+    actuator_groups = {}
     S = max((len(s.sensors) for s in sections.values()), default=0)
     cs, zs, ks = np.zeros((E, S)), np.zeros((E, S)), np.zeros((E, S))
     sensor_dof = -np.ones((E, S), dtype=int)
@@ -104,6 +108,10 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
             n_act[e] += ne
             m_act[e] += me
             w_act[e] += -0.5 * lay.permittivity * lay.voltage**2 / lay.thickness
+            grp = actuator_groups.setdefault(lay.history, (np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)))
+            grp[0][e] += ne
+            grp[1][e] += me
+            grp[2][e] += -0.5 * lay.permittivity * lay.voltage**2 / lay.thickness
         for j, lay in enumerate(sec.sensors):
             cs[e, j], zs[e, j], ks[e, j] = sign * lay.e31, lay.z_mid, lay.permittivity / lay.thickness
             if lay.electrode == "patch" and lay.name in patch_electrode:
@@ -136,14 +144,38 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
     fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=int)
 
     f_ext = np.zeros(9 * mesh.num_nodes)
+    load_groups = {}
     for load in scene.point_loads:
         e, x, y = mesh.locate(load.at)
         vals = shape.tabulate(np.array([x]), np.array([y]), mesh.l[e:e + 1], mesh.w[e:e + 1])[""][0, 0]
         dofs = (9 * mesh.elements[e][:, None] + np.arange(9)).reshape(12, 3)
         np.add.at(f_ext, dofs, vals[:, None] * np.asarray(load.force)[None, :])
+        np.add.at(load_groups.setdefault(load.history, np.zeros(9 * mesh.num_nodes)), dofs, vals[:, None] * np.asarray(load.force)[None, :])
 
     return Model(scene, mesh, form, sign, W, tab[""], dN, n0, A, B, D, n_act, m_act, w_act, cs, zs, ks,
-                 sensor_dof, electrodes, sections, cover, q0, fixed, f_ext)
+                 sensor_dof, electrodes, sections, cover, q0, fixed, f_ext,
+                 actuator_groups=actuator_groups, load_groups=load_groups)
+
+
+def element_mass(model):
+    """M_e = int rho_A S^T S dA (constant; rho_A = sum_k rho_k h_k, no rotary inertia, paper eq. 19).
+
+    Returns (E, 36, 36) in the local coordinate order 9 * node + 3 * kind + component.
+    """
+    rho = np.array([model.sections[c].mass_per_area for c in model.element_cover], dtype=float)
+    m12 = np.einsum("eg,ega,egb->eab", model.W * rho[:, None], model.N, model.N)
+    E = len(rho)
+    return np.einsum("eab,ij->eaibj", m12, np.eye(3)).reshape(E, 36, 36)
+
+
+def strain_energy(model, qe):
+    """Elastic energy per element, int 1/2 eps.A eps - eps.B kappa + 1/2 kappa.D kappa dA: (E,)."""
+    g = local_state(model, qe)
+    eps = epsilon_m(g)[0]
+    kap = kappa(g, model.form, model.n0)[0]
+    A, B, D = (X[:, None] for X in (model.A, model.B, model.D))
+    zero = np.zeros(eps.shape)
+    return np.sum(model.W * psi(eps, kap, A, B, D, zero, zero)[0], 1)
 
 
 def local_state(model, qe):
@@ -152,24 +184,27 @@ def local_state(model, qe):
     return (model.dN.reshape(E, G * 5, 12) @ qe).reshape(E, G, 15)
 
 
-def element_kernels(model, qe, phie, lam, tangent=True):
+def element_kernels(model, qe, phie, lam, tangent=True, act=None):
     """Energy, force and tangent of every element at coordinates qe (E, 12, 3), voltages phie (E, S).
 
     Returns (energy (E,), f (E, 36 + S), K (E, 36 + S, 36 + S) or None); local order is the 36
     coordinates (9 * node + 3 * kind + component) then the element's S sensor voltages.
+    Actuator resultants are lam * (n_act, m_act, w_act), or ``act`` = (n, m, w) when given
+    (dynamics: each history group at its own factor).
     """
     E, G = model.W.shape
+    n_act, m_act, w_act = act if act is not None else (lam * model.n_act, lam * model.m_act, lam**2 * model.w_act)
     S = model.cs.shape[1]
     g = local_state(model, qe)
     eps, Je, He = epsilon_m(g)
     kap, Jk = kappa(g, model.form, model.n0)
     # piezo resultants: actuators (ramped by lam) and sensors (E3 = sign * phi / h)
     cphi = model.cs * phie  # (E, S): sign * e31 * phi
-    n_e = lam * model.n_act + np.sum(cphi, 1)[:, None] * M_VOIGT
-    m_e = lam * model.m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT
+    n_e = n_act + np.sum(cphi, 1)[:, None] * M_VOIGT
+    m_e = m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT
     A, B, D = (X[:, None] for X in (model.A, model.B, model.D))
     val, Nres, Mres = psi(eps, kap, A, B, D, n_e[:, None], m_e[:, None])
-    w_elec = lam**2 * model.w_act - 0.5 * np.sum(model.ks * phie**2, 1)  # per area, constant over e
+    w_elec = w_act - 0.5 * np.sum(model.ks * phie**2, 1)  # per area, constant over e
     energy = np.sum(model.W * val, 1) + w_elec * model.W.sum(1)
 
     # dpsi/dg = Je^T N + Jk^T M
@@ -273,16 +308,25 @@ class System:
         phie = np.where(self.model.sensor_dof >= 0, phi[np.maximum(self.model.sensor_dof, 0)] if len(phi) else 0.0, 0.0)
         return qe, phie
 
-    def energy(self, u, lam):
+    def energy(self, u, lam, act=None, f_ext=None):
+        """Pi(u) at load factor lam, or with actuator resultants ``act`` and full nodal forces ``f_ext``."""
         qe, phie = self.element_state(u)
-        e, _, _ = element_kernels(self.model, qe, phie, lam, tangent=False)
+        e, _, _ = element_kernels(self.model, qe, phie, lam, tangent=False, act=act)
         q, _ = self.split(u)
-        return e.sum() - lam * self.model.f_ext @ q
+        return e.sum() - (lam * self.model.f_ext if f_ext is None else f_ext) @ q
 
-    def residual(self, u, lam, tangent=True):
-        """R = dPi/du and (optionally) K = d2Pi/du2 as CSR."""
+    def residual(self, u, lam, tangent=True, act=None, f_ext=None):
+        """R = dPi/du and (optionally) K = d2Pi/du2 as CSR (loads as in :meth:`energy`)."""
         qe, phie = self.element_state(u)
-        _, fe, Ke = element_kernels(self.model, qe, phie, lam, tangent=tangent)
+        _, fe, Ke = element_kernels(self.model, qe, phie, lam, tangent=tangent, act=act)
         R = self.assembler.vector(fe)
-        R[: self.nf] -= lam * self.model.f_ext[self.free]
+        R[: self.nf] -= (lam * self.model.f_ext if f_ext is None else f_ext)[self.free]
         return R, (self.assembler.matrix(Ke) if tangent else None)
+
+    def matrix(self, Ke):
+        """Assemble element matrices (E, 36, 36) of the coordinates (e.g. the mass) on this numbering."""
+        E = Ke.shape[0]
+        n = self.assembler.index.shape[1]
+        full = np.zeros((E, n, n))
+        full[:, :36, :36] = Ke
+        return self.assembler.matrix(full)

@@ -6,10 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
+from verification.direct.dynamic import DynamicError, Loads, solve_dynamic
 from verification.direct.model import build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
 from verification.direct.static import SolveError, solve_static
-from verification.results import result_dict, write_json, write_vtu
+from verification.results import result_dict, write_csv, write_json, write_time_series, write_vtu
 
 
 def result_of(scene, res):
@@ -48,9 +49,72 @@ def write_fields(path, res):
               {"sensor_voltage": volt, "has_sensor": has.astype(float), "laminated": covered})
 
 
+def dynamic_result_of(scene, res):
+    """The result dict of a (possibly partial) dynamic run: time histories at the recorded times."""
+    system, model = res.system, res.system.model
+    history = []
+    for rec in res.records:
+        q, phi = system.split(rec["u"])
+        history.append({
+            "t": rec["t"],
+            "points": [{"name": p.name, "at": list(p.at), "displacement": point_displacement(model, q, p.at).tolist()}
+                       for p in scene.outputs],
+            "sensor_voltages": sensor_voltages(model, phi),
+            "energy": {k: rec[k] for k in ("kinetic", "strain", "electric", "work")},
+        })
+    last = history[-1] if history else None
+    steps = [{"load_factor": 1.0, "t": h["t"], "newton_iterations": None, "points": h["points"]} for h in history[-1:]]
+    a = scene.analysis
+    solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
+              "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
+              "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
+    extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
+             "unknowns": {"coordinates": system.nf, "voltages": model.num_phi}, "history": history}
+    return result_dict(scene, "direct", model.form, steps, last["sensor_voltages"] if last else {}, solver, dict(res.timing), extra)
+
+
+def history_table(result):
+    """Column names and rows of the time histories (for CSV)."""
+    hist = result["history"]
+    if not hist:
+        return [], []
+    cols = ["t"]
+    for p in hist[0]["points"]:
+        cols += [f"{p['name']}_ux", f"{p['name']}_uy", f"{p['name']}_uz"]
+    for layer, sv in hist[0]["sensor_voltages"].items():
+        if sv["electrode"] == "element":
+            cols += [f"V[{layer}][element {e}]" for e in sv["elements"]]
+        else:
+            cols.append(f"V[{layer}]")
+    cols += ["kinetic", "strain", "electric", "work"]
+    rows = []
+    for h in hist:
+        row = [h["t"]]
+        for p in h["points"]:
+            row += p["displacement"]
+        for sv in h["sensor_voltages"].values():
+            row += sv["voltages"]
+        row += [h["energy"][k] for k in ("kinetic", "strain", "electric", "work")]
+        rows.append(row)
+    return cols, rows
+
+
+def write_dynamic_fields(path, scene, res):
+    """XDMF time series of the deformed plate (displacement per node, sensor voltage per element)."""
+    system, model = res.system, res.system.model
+    frames = []
+    for rec in res.records:
+        q, phi = system.split(rec["u"])
+        volt, _ = element_sensor_field(model, phi)
+        frames.append((rec["t"], {"displacement": nodal_displacements(model, q)}, {"sensor_voltage": volt}))
+    write_time_series(path, model.mesh.nodes, model.mesh.elements, frames)
+
+
 def run_direct(scene, out=None, progress=True, form=None):
-    """Solve; write out/result.json and out/plate.vtu when out is given.  Returns (result, ok)."""
+    """Solve (static or dynamic); write result.json and fields to ``out`` when given.  Returns (result, ok)."""
     model = build_model(scene, form=form)
+    if scene.analysis.kind == "dynamic":
+        return _run_dynamic(scene, model, out, progress)
     try:
         res = solve_static(scene, model, progress=progress)
         ok = True
@@ -61,5 +125,36 @@ def run_direct(scene, out=None, progress=True, form=None):
         out = Path(out)
         if res.states:
             write_fields(out / "plate.vtu", res)
+        write_json(out / "result.json", result)
+    return result, ok
+
+
+def initial_static_state(scene, model, progress):
+    """Static equilibrium under the loads and voltages at t = 0 (for initial = "static")."""
+    import dataclasses
+
+    loads = Loads(scene, model)
+    n, m, w = loads.actuators(0.0)
+    static_model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w)
+    static_scene = dataclasses.replace(scene, analysis=dataclasses.replace(scene.analysis, kind="static"))
+    return solve_static(static_scene, static_model, progress=progress).u
+
+
+def _run_dynamic(scene, model, out, progress):
+    try:
+        u0 = initial_static_state(scene, model, progress) if scene.analysis.initial == "static" else None
+        res = solve_dynamic(scene, model, progress=progress, initial_state=u0)
+        ok = True
+    except SolveError as exc:
+        raise DynamicError(f"initial static state: {exc}", None) from None
+    except DynamicError as exc:
+        res, ok = exc.result, False
+    result = dynamic_result_of(scene, res)
+    if out is not None:
+        out = Path(out)
+        if res.records:
+            write_dynamic_fields(out / "plate.xdmf", scene, res)
+            cols, rows = history_table(result)
+            write_csv(out / "history.csv", cols, rows)
         write_json(out / "result.json", result)
     return result, ok

@@ -44,17 +44,22 @@ class StaticResult:
         return self.states[-1][1]
 
 
+def at_roundoff(R, K, q):
+    """True when max|R| <= 100 eps max|K| max|q|: the residual of absolute coordinates q cannot
+    be made smaller in floating point (element forces of size ~|K| |q| cancel in the sum)."""
+    return np.abs(R).max() <= 100 * np.finfo(float).eps * np.abs(K.data).max() * np.abs(q).max(initial=1.0)
+
+
 def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
     """Newton iterations at a fixed load factor; returns (u, iterations, residual norm, e0) or raises.
 
     Converged when |du.R| <= tolerance * max(e0, e_floor): e0 is this step's first |du.R|, e_floor
     that of the first nominal step, so that tiny cut-back steps are not asked to beat round-off.
-    Also converged when |du.R| has fallen below 1e-8 e0 and stagnates (no longer falls tenfold
-    per iteration): under a very small load the residual floor of the absolute coordinates
-    (~eps |K| |q|) stops the energy norm above tolerance * e0, and Newton is at round-off
-    (checked: max|R| below 100 eps max|K| max|q|).
+    Also converged when the residual is at its round-off floor (:func:`at_roundoff`): under a very
+    small load the floor of the absolute coordinates stops the energy norm above tolerance * e0.
+    In both cases the last update is applied, so the error left is of second order in it.
     """
-    e0 = e_prev = None
+    e0 = None
     nf = system.nf
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
@@ -75,12 +80,7 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
         u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        # round-off floor of the residual: ~ eps |K| |q| (absolute coordinates)
-        floor = 100 * np.finfo(float).eps * np.abs(K.data).max() * np.abs(u[:nf]).max(initial=1.0)
-        stagnant = (e_prev is not None and energy <= 1e-8 * e0 and energy > 0.1 * e_prev
-                    and np.abs(R).max() <= floor)
-        e_prev = energy
-        if energy <= settings.tolerance * max(e0, e_floor) or stagnant:
+        if energy <= settings.tolerance * max(e0, e_floor) or at_roundoff(R, K, u[:nf]):
             R, _ = system.residual(u, lam, tangent=False)
             return u, it, float(np.linalg.norm(R)), e0
     raise FloatingPointError(f"no convergence in {settings.max_iterations} iterations")

@@ -126,3 +126,29 @@ def test_dynamic_scene_errors():
         parse_scene(s)
     with pytest.raises(SceneError, match=r"analysis\.rho_inf: must lie in \[0, 1\]"):
         strip(rho_inf=1.5)
+
+
+def test_dynamic_outputs_round_trip(tmp_path):
+    """history.csv and the XDMF time series hold the same numbers as result.json."""
+    import csv
+    import json
+
+    import meshio
+
+    raw = strip(nx=2, end_time=4 * PERIOD / 50, time_step=PERIOD / 50).raw
+    scene = parse_scene({**raw, "outputs": {"points": [{"name": "tip", "at": [L, WIDTH]}]}})
+    result, ok = run_direct(scene, out=tmp_path, progress=False)
+    assert ok
+    saved = json.loads((tmp_path / "result.json").read_text())
+    rows = list(csv.reader((tmp_path / "history.csv").open()))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    assert len(data) == len(saved["history"]) == 5
+    col = header.index("tip_uz")
+    assert np.allclose(data[:, col], [h["points"][0]["displacement"][2] for h in saved["history"]], rtol=1e-15, atol=0)
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "plate.xdmf")) as reader:
+        points, _ = reader.read_points_cells()
+        t_last, pdata, _ = reader.read_data(reader.num_steps - 1)
+    corner = np.flatnonzero(np.all(np.isclose(points[:, :2], [L, WIDTH]), axis=1))[0]
+    last = saved["history"][-1]
+    assert t_last == pytest.approx(last["t"])
+    assert pdata["displacement"][corner] == pytest.approx(last["points"][0]["displacement"], rel=1e-12, abs=1e-18)

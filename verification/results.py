@@ -94,15 +94,20 @@ def summary_lines(result):
     if last:
         for p in last["points"]:
             ux, uy, uz = p["displacement"]
+            when = f"t = {last['t']:.6g} s" if "t" in last else f"load factor {last['load_factor']:.4g}"
             lines.append(f"  {p['name']:>10s} at ({p['at'][0]:g}, {p['at'][1]:g}): "
-                         f"u = [{ux:+.6e}, {uy:+.6e}, {uz:+.6e}] m  (load factor {last['load_factor']:.4g})")
+                         f"u = [{ux:+.6e}, {uy:+.6e}, {uz:+.6e}] m  ({when})")
     for layer, sv in result["sensor_voltages"].items():
         v = np.asarray(sv["voltages"])
         lines.append(f"  sensor {layer} ({sv['electrode']} electrode, {len(v)} voltage(s)): "
                      f"min {v.min():+.6g} V, max {v.max():+.6g} V")
     s, t = result["solver"], result["timing"]
-    lines.append(f"  {'converged' if s['converged'] else 'NOT converged'}: {s['load_steps']} load steps, "
-                 f"{s['cutbacks']} cut-backs, {sum(s['newton_iterations'])} Newton iterations, "
-                 f"final |R| = " + (f"{s['final_residual']:.3e}" if s["final_residual"] is not None else "n/a"))
+    if "time_steps" in s:
+        lines.append(f"  {'completed' if s['converged'] else 'NOT completed'}: {s['time_steps']} time steps "
+                     f"({s['rejected_steps']} rejected), {sum(s['newton_iterations'])} Newton iterations")
+    else:
+        lines.append(f"  {'converged' if s['converged'] else 'NOT converged'}: {s['load_steps']} load steps, "
+                     f"{s['cutbacks']} cut-backs, {sum(s['newton_iterations'])} Newton iterations, "
+                     f"final |R| = " + (f"{s['final_residual']:.3e}" if s["final_residual"] is not None else "n/a"))
     lines.append(f"  wall time {t['total']:.3f} s (assembly {t['assembly']:.3f} s, linear solves {t['linear_solve']:.3f} s)")
     return lines

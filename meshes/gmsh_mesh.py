@@ -112,26 +112,35 @@ def axis_division(scene, axis, refine=1):
 
 
 # --------------------------------------------------------------------------- gmsh session
-def _is_initialized(gmsh):
-    if hasattr(gmsh, "isInitialized"):
-        return bool(gmsh.isInitialized())
-    try:  # gmsh 4.8 has no isInitialized; an initialized gmsh has at least its default model
-        return len(gmsh.model.list()) > 0
-    except Exception:
-        return False
+_KEPT = {"initialized": False}  # gmsh 4.8 (no isInitialized): initialized once here and kept
 
 
 @contextmanager
 def gmsh_model(name):
-    """A fresh current gmsh model; gmsh is initialized (and finalized) here unless it already was."""
+    """A fresh current gmsh model, removed afterwards.
+
+    gmsh >= 4.9 (isInitialized): initialized and finalized here unless someone else already
+    did.  gmsh 4.8 cannot say whether it is initialized without printing errors, so gmsh is
+    initialized on first use and kept (a second initialize is harmless there), and never
+    finalized here: other users of gmsh in the process keep their models.
+    """
     import gmsh
 
-    own = not _is_initialized(gmsh)
-    if own:
+    own = False
+    if hasattr(gmsh, "isInitialized"):
+        own = not gmsh.isInitialized()
+        if own:
+            gmsh.initialize([], readConfigFiles=False)
+    elif not _KEPT["initialized"]:
         gmsh.initialize([], readConfigFiles=False)
+        _KEPT["initialized"] = True
+    try:
+        gmsh.model.add(name)
+    except Exception:  # someone finalized gmsh since
+        gmsh.initialize([], readConfigFiles=False)
+        gmsh.model.add(name)
     terminal = gmsh.option.getNumber("General.Terminal")
     gmsh.option.setNumber("General.Terminal", 0)
-    gmsh.model.add(name)
     try:
         yield gmsh
     finally:

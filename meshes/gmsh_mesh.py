@@ -435,7 +435,7 @@ def plot_mesh(mesh, scene, path):
     for edge in scene.clamped + scene.pinned:
         ids = mesh.nodes_on_edge(edge, L, W)
         pts = mesh.nodes[ids][np.lexsort(mesh.nodes[ids].T[::-1])]
-        ax.plot(pts[:, 0], pts[:, 1], color="tab:red" if edge in scene.clamped else "tab:blue", lw=4)
+        ax.plot(pts[:, 0], pts[:, 1], color="k", lw=4, ls="-" if edge in scene.clamped else "--")
     for ld in scene.point_loads:
         ax.plot(*ld.at, marker="v", color="k", ms=9)
     for op in scene.outputs:
@@ -448,7 +448,7 @@ def plot_mesh(mesh, scene, path):
     ax.set_aspect("equal")
     ax.set_xlabel("x / m")
     ax.set_ylabel("y / m")
-    ax.set_title(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes (red: clamped, blue: pinned)", fontsize=9)
+    ax.set_title(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes (thick line: clamped, dashed: pinned)", fontsize=9)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -301,8 +301,15 @@ def mesh_from_gmsh_model(gmsh, lines=None):
     order = np.lexsort((pts[:, 0], pts[:, 1]))  # y rows, x fastest
     node_tags = used[order]
     nodes = pts[order]
+    inverse = -np.ones(int(tags.max()) + 1, dtype=np.int64)
+    inverse[node_tags] = np.arange(len(node_tags))
     tag_to_id = {int(t): i for i, t in enumerate(node_tags)}
-    ids = np.vectorize(lambda t: tag_to_id[int(t)], otypes=[np.int64])
+
+    def ids(t):
+        out = inverse[np.asarray(t, dtype=np.int64)]
+        if np.any(out < 0):
+            raise SceneError("mesh: a physical group uses nodes of no plate cell")
+        return out
 
     cells = ids(cells_t)
     p = nodes[cells]  # (E, 4, 2)

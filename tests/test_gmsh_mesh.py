@@ -159,6 +159,7 @@ def test_cli_mesh_writes_msh_vtu_png(tmp_path):
     path.write_text(_toml(data))
     out = tmp_path / "out" / "three.msh"
     assert cli.main(["mesh", str(path), "-o", str(out)]) == 0
+    assert cli.main(["check", str(path)]) == 0
     vtu = meshio.read(out.with_suffix(".vtu"))
     scene = parse_scene(data)
     mesh = mesh_for_scene(scene)

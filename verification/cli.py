@@ -1,6 +1,6 @@
 """``ancf-plate``: run and check scene files.
 
-    ancf-plate run SCENE.toml [--backend direct] [--out DIR] [--curvature FORM] [--quiet]
+    ancf-plate run SCENE.toml [--backend direct|fenicsx] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
     ancf-plate check SCENE.toml
     ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
 
@@ -14,7 +14,7 @@ import sys
 
 from formulation.scene import SceneError, load_scene
 
-BACKENDS = ("direct",)
+BACKENDS = ("direct", "fenicsx")
 
 
 def _describe(scene):
@@ -80,6 +80,7 @@ def main(argv=None):
     run.add_argument("--curvature", choices=("exact", "simplified", "linear"), default=None,
                      help="override [analysis] curvature")
     run.add_argument("--quiet", action="store_true", help="no per-step progress")
+    run.add_argument("--petsc-options", default=None, help="fenicsx backend: PETSc options, e.g. '-ksp_type gmres'")
     chk = sub.add_parser("check", help="validate a scene and describe the solve")
     chk.add_argument("scene")
     msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
@@ -107,10 +108,23 @@ def main(argv=None):
     from verification.direct.run import run_direct
     from verification.results import summary_lines
 
-    result, ok = run_direct(scene, out=args.out, progress=not args.quiet)
+    if args.backend == "fenicsx":
+        from verification.fenicsx.run import parse_petsc_options, run_fenicsx
+        try:
+            result, ok = run_fenicsx(scene, out=args.out, progress=not args.quiet,
+                                     petsc_options=parse_petsc_options(args.petsc_options))
+        except SceneError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        from mpi4py import MPI
+        if MPI.COMM_WORLD.rank:  # under mpirun only rank 0 reports
+            return 0 if ok else 1
+    else:
+        result, ok = run_direct(scene, out=args.out, progress=not args.quiet)
     print("\n".join(summary_lines(result)))
     if args.out:
-        print(f"  wrote {args.out}/result.json" + (" and plate.vtu" if result["steps"] else ""))
+        fields = "plate.xdmf" if args.backend == "fenicsx" else "plate.vtu"
+        print(f"  wrote {args.out}/result.json" + (f" and {fields}" if result["steps"] else ""))
     if not ok:
         print(f"error: {result['solver']['message']}", file=sys.stderr)
         return 1

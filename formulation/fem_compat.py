@@ -1,0 +1,211 @@
+"""Every difference between the two FEniCSx releases we run on, in one small module.
+
+Debian 12 ships dolfinx 0.5.2 / basix 0.5.1 / ufl 2022.2 ("legacy" below), Debian 13 ships
+dolfinx 0.9.0 / basix 0.9.0 / ufl 2024.2 (see shared/notes/dolfinx-versions.md).  Nothing outside
+this module branches on a version: it asks for elements, spaces, meshes, forms and writers here.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from pathlib import Path
+
+import basix
+import dolfinx
+import dolfinx.fem.petsc  # noqa: F401  (makes dolfinx.fem.petsc available)
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx import mesh as dmesh
+
+VERSION = tuple(int(p) for p in dolfinx.__version__.split(".")[:2])
+#: the 0.5-series API (basix.ufl_wrapper, FunctionSpace, *_params); otherwise the 0.9 one
+LEGACY = VERSION < (0, 7)
+if VERSION not in ((0, 5), (0, 9)):  # pragma: no cover
+    import warnings
+
+    warnings.warn(f"fem_compat is tested with dolfinx 0.5.2 and 0.9.0, found {dolfinx.__version__}", stacklevel=1)
+
+QUAD = basix.CellType.quadrilateral
+
+if LEGACY:
+    import basix.ufl_wrapper as _bw
+else:
+    import basix.ufl as _bu
+
+
+# --------------------------------------------------------------------------- basix 0.5.1 signature fix
+def _custom_signature(element):
+    """Hash of everything that defines a custom element (basix 0.5.1 overwrote instead of appending,
+    so two different custom elements could get the same name and FFCx reused the wrong one)."""
+    parts = [f"{element.cell_type.name}, {element.value_shape}, {element.map_type.name}, {element.discontinuous}, "
+             f"{element.highest_complete_degree}, {element.highest_degree}, "]
+    parts.append(np.asarray(element.wcoeffs).tobytes().hex())
+    for table in (element.x, element.M):
+        for entity in table:
+            for arr in entity:
+                parts.append(np.asarray(arr).tobytes().hex() + str(np.shape(arr)))
+    for mat in element.entity_transformations().values():
+        parts.append(np.asarray(mat).tobytes().hex())
+    return parts[0] + hashlib.sha1("|".join(parts[1:]).encode()).hexdigest()
+
+
+if LEGACY:
+    _bw._compute_signature = _custom_signature
+
+
+# --------------------------------------------------------------------------- elements
+def custom_element(wcoeffs, x, M, nderivs, complete_degree, degree, discontinuous):
+    """A scalar custom basix element on the reference quadrilateral (identity map).
+
+    x and M are given per topological dimension 0..2, as basix >= 0.9 wants them; the legacy call
+    also needs an (empty) entry for dimension 3.
+    """
+    if LEGACY:
+        e = basix.create_custom_element(QUAD, [], wcoeffs, list(x) + [[]], list(M) + [[]], nderivs,
+                                        basix.MapType.identity, discontinuous, complete_degree, degree)
+        return _bw.BasixElement(e)
+    space = basix.SobolevSpace.L2 if discontinuous else basix.SobolevSpace.H1
+    return _bu.custom_element(QUAD, [], wcoeffs, list(x), list(M), nderivs, basix.MapType.identity,
+                              space, discontinuous, complete_degree, degree)
+
+
+def blocked_element(element, n):
+    """n copies of a scalar element as a vector-valued element (e.g. r in R^3)."""
+    return _bw.VectorElement(element, n) if LEGACY else _bu.blocked_element(element, shape=(n,))
+
+
+def standard_element(family, degree, shape=()):
+    """A Lagrange ("P") or discontinuous Lagrange ("DG") element on quadrilaterals, scalar/vector/tensor."""
+    if LEGACY:
+        cell = ufl.quadrilateral
+        if shape == ():
+            return ufl.FiniteElement(family, cell, degree)
+        if len(shape) == 1:
+            return ufl.VectorElement(family, cell, degree, dim=shape[0])
+        return ufl.TensorElement(family, cell, degree, shape=tuple(shape))
+    return _bu.element(family, "quadrilateral", degree, shape=tuple(shape) if shape else None)
+
+
+def mixed_element(elements):
+    """A mixed element; the legacy one is ufl's (basix 0.5's MixedElement breaks ufl.split)."""
+    return ufl.MixedElement(list(elements)) if LEGACY else _bu.mixed_element(list(elements))
+
+
+def function_space(mesh, element):
+    return fem.FunctionSpace(mesh, element) if LEGACY else fem.functionspace(mesh, element)
+
+
+def tabulate_legendre(degree, points):
+    """Orthonormal Legendre polynomial set of the quadrilateral (basix's polyset): (dim, npts)."""
+    return np.asarray(basix.tabulate_polynomials(basix.PolynomialType.legendre, QUAD, degree, points))
+
+
+def quadrature(degree):
+    """basix's default quadrature rule on the reference quadrilateral: points, weights."""
+    pts, wts = basix.make_quadrature(QUAD, degree)
+    return np.asarray(pts), np.asarray(wts)
+
+
+# --------------------------------------------------------------------------- meshes
+def create_quad_mesh(comm, cells, x):
+    """A mesh of Q1 quadrilaterals in 2D from cells (basix vertex order) and coordinates.
+
+    Ghost-free partitioning: every integral here is a cell integral over owned cells.
+    """
+    cells = np.asarray(cells, dtype=np.int64)
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    if LEGACY:
+        domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.quadrilateral, 1))
+        return dmesh.create_mesh(comm, cells, x, domain, ghost_mode=dmesh.GhostMode.none)
+    domain = ufl.Mesh(_bu.element("Lagrange", "quadrilateral", 1, shape=(2,)))
+    return dmesh.create_mesh(comm, cells, x, domain, partitioner=dmesh.create_cell_partitioner(dmesh.GhostMode.none))
+
+
+def geometry_dofmap(mesh):
+    """(local cells, 4) geometry node ids of every cell (owned first, then ghosts)."""
+    dm = mesh.geometry.dofmap
+    return np.asarray(dm.array).reshape(-1, 4) if LEGACY else np.asarray(dm).reshape(-1, 4)
+
+
+def original_cell_index(mesh):
+    """Input index of every local cell."""
+    return np.asarray(mesh.topology.original_cell_index, dtype=np.int64)
+
+
+def num_owned_cells(mesh):
+    return mesh.topology.index_map(mesh.topology.dim).size_local
+
+
+def cell_dofs(space, cell):
+    """Local DOF indices of one cell in a (sub)space, in the parent's numbering, unrolled over blocks."""
+    dm = space.dofmap
+    dofs = np.asarray(dm.cell_dofs(cell))
+    bs = dm.bs
+    return (bs * dofs[:, None] + np.arange(bs)[None, :]).ravel() if bs > 1 else dofs
+
+
+# --------------------------------------------------------------------------- forms and vectors
+def compile_form(ufl_form, jit_options=None, form_options=None):
+    """dolfinx.fem.form with version-independent option names; returns (form, seconds)."""
+    t0 = time.perf_counter()
+    kwargs = {}
+    if LEGACY:
+        kwargs = {"jit_params": dict(jit_options or {}), "form_compiler_params": dict(form_options or {})}
+    else:
+        kwargs = {"jit_options": dict(jit_options or {}), "form_compiler_options": dict(form_options or {})}
+    form = fem.form(ufl_form, **kwargs)
+    return form, time.perf_counter() - t0
+
+
+def interpolation_points(space):
+    """Reference interpolation points of a space's element (a method in 0.5-0.9, a property later)."""
+    pts = space.element.interpolation_points
+    return np.asarray(pts() if callable(pts) else pts)
+
+
+def eval_expression(expr, mesh, cells):
+    """Values of a compiled expression on cells: (cells, points * value size)."""
+    cells = np.asarray(cells, dtype=np.int32)
+    return np.asarray(expr.eval(cells) if LEGACY else expr.eval(mesh, cells))
+
+
+def expression_at(ufl_expr, points, jit_options=None):
+    """A compiled expression at given reference points (npts, 2)."""
+    if LEGACY:
+        return fem.Expression(ufl_expr, points, jit_params=dict(jit_options or {}))
+    return fem.Expression(ufl_expr, points, jit_options=dict(jit_options or {}))
+
+
+def petsc_vec(u):
+    """The PETSc vector behind a Function (shares memory)."""
+    return u.vector if LEGACY else u.x.petsc_vec
+
+
+def scatter_forward(u):
+    u.x.scatter_forward()
+
+
+# --------------------------------------------------------------------------- output
+def has_vtx():
+    return hasattr(dolfinx.io, "VTXWriter")
+
+
+def write_fields(comm, path, mesh, point_functions, cell_functions):
+    """Write P1 point fields and DG0 cell fields: XDMF always (ParaView), VTX (.bp) where ADIOS2 exists.
+
+    Returns the list of files written.
+    """
+    path = Path(path)
+    written = []
+    with dolfinx.io.XDMFFile(comm, str(path.with_suffix(".xdmf")), "w") as xdmf:
+        xdmf.write_mesh(mesh)
+        for f in list(point_functions) + list(cell_functions):
+            xdmf.write_function(f, 0.0)
+    written.append(path.with_suffix(".xdmf"))
+    if has_vtx() and point_functions:
+        with dolfinx.io.VTXWriter(comm, str(path.with_suffix(".bp")), list(point_functions)) as vtx:
+            vtx.write(0.0)
+        written.append(path.with_suffix(".bp"))
+    return written

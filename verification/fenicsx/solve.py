@@ -1,0 +1,232 @@
+"""Static solver of the FEniCSx back end: PETSc SNES Newton inside the direct back end's load stepping.
+
+The stepping is that of verification.direct.static: forces and actuator voltages ramp with lam;
+secant predictor from the last two converged states; on failure the increment is halved (at most
+max_cutbacks times in a row), after a success it doubles back, never past the nominal step.  SNES
+does the Newton iterations (newtonls with the basic line search: a full Newton step, the default
+backtracking stalls on these problems) with the direct back end's convergence test, installed as
+SNES's convergence test: |du.R| <= tolerance * max(e0, e_floor), or the residual at its round-off
+floor (verification.direct.static.at_roundoff), so both back ends stop at the same iterate.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+
+REASON = PETSc.SNES.ConvergedReason
+OPTIONS_PREFIX = "ancf_"
+
+
+class FenicsxSolveError(RuntimeError):
+    """A static solve that could not be completed; carries the partial result."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class FenicsxStaticResult:
+    """Converged load steps (load factor, Newton iterations, output-point displacements) and the last state."""
+
+    problem: object
+    states: list = field(default_factory=list)  # (lam, iterations, point displacements (P, 3))
+    u: object = None  # PETSc vector of the last converged state
+    cutbacks: int = 0
+    converged: bool = False
+    final_residual: float = float("nan")
+    timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
+    message: str = ""
+
+
+def default_linear_solver(comm):
+    """A direct solver PETSc has: MUMPS, else SuperLU_dist, else PETSc's own LU (serial only)."""
+    for name in ("mumps", "superlu_dist"):
+        if PETSc.Sys.hasExternalPackage(name):
+            return name
+    if comm.size > 1:
+        raise RuntimeError("fenicsx: no parallel direct solver (MUMPS or SuperLU_dist) in this PETSc")
+    return "petsc"
+
+
+def snes_options(comm, settings, petsc_options=None):
+    """The SNES/KSP options: Newton with a full step, direct LU, the scene's iteration limit; user options win."""
+    opts = {
+        "snes_type": "newtonls",
+        "snes_linesearch_type": "basic",
+        "snes_max_it": settings.max_iterations,
+        "ksp_type": "preonly",
+        "pc_type": "lu",
+        "pc_factor_mat_solver_type": default_linear_solver(comm),
+    }
+    for key, val in (petsc_options or {}).items():
+        key = str(key).lstrip("-")
+        if not key:
+            raise ValueError("petsc_options: empty option name")
+        opts[key] = val
+    return opts
+
+
+class NewtonSolver:
+    """SNES on the problem's unknowns, with the direct back end's convergence test and progress lines."""
+
+    def __init__(self, problem, settings, petsc_options=None, log=None):
+        self.problem, self.settings, self.log = problem, settings, log
+        comm = problem.comm
+        self.lam = 0.0
+        self.e0, self.e_floor = None, 0.0
+        self.calls = 0.0  # seconds in residual/tangent callbacks
+        self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
+        self.kmax = 0.0
+        self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
+        self.snes = PETSc.SNES().create(comm)
+        self.snes.setOptionsPrefix(OPTIONS_PREFIX)
+        self.options = snes_options(comm, settings, petsc_options)
+        db = PETSc.Options()
+        for key, val in self.options.items():
+            db[OPTIONS_PREFIX + key] = val
+        self.snes.setFunction(self._residual, problem.new_residual_vector())
+        self.snes.setJacobian(self._tangent, self.K)
+        self.snes.setFromOptions()
+        self.snes.setConvergenceTest(self._converged)
+
+    def close(self):
+        """Destroy the SNES and take this solver's options out of PETSc's global database."""
+        db = PETSc.Options()
+        for key in self.options:
+            db.delValue(OPTIONS_PREFIX + key)
+        self.snes.destroy()
+
+    # ------------------------------------------------------------------ SNES callbacks
+    def _residual(self, snes, x, F):
+        t0 = time.perf_counter()
+        self.problem.residual(x, self.lam, F)
+        self.R_prev, self.R_cur = self.R_cur, self.R_prev
+        F.copy(self.R_cur)
+        self.calls += time.perf_counter() - t0
+
+    def _tangent(self, snes, x, J, P):
+        t0 = time.perf_counter()
+        self.problem.tangent(x, self.lam, J)
+        ai, aj, av = J.getValuesCSR()
+        self.kmax = self.problem.comm.allreduce(float(np.abs(av).max(initial=0.0)), op=MPI.MAX)
+        self.calls += time.perf_counter() - t0
+
+    def _at_roundoff(self, x):
+        """max|R| <= 100 eps max|K| max|q| (verification.direct.static.at_roundoff), R before the update."""
+        lo, hi = x.getOwnershipRange()
+        q = x.getArray(readonly=True)[: max(0, min(hi, self.problem.nf) - lo)]
+        comm = self.problem.comm
+        qmax = comm.allreduce(float(np.abs(q).max(initial=0.0)), op=MPI.MAX)
+        rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
+        return rmax <= 100 * np.finfo(float).eps * self.kmax * max(qmax, 1.0)
+
+    def _converged(self, snes, it, norms):
+        fnorm = norms[2]
+        if not np.isfinite(fnorm):
+            return REASON.DIVERGED_FNORM_NAN
+        if it == 0:
+            return REASON.CONVERGED_FNORM_ABS if fnorm == 0.0 else REASON.ITERATING
+        energy = abs(snes.getSolutionUpdate().dot(self.R_prev))
+        if not np.isfinite(energy):
+            return REASON.DIVERGED_FNORM_NAN
+        self.e0 = energy if self.e0 is None else self.e0
+        if self.log:
+            self.log(f"    newton {it:2d}  |R| = {self.R_prev.norm():.3e}  |du.R| = {energy:.3e}")
+        if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or self._at_roundoff(snes.getSolution()):
+            return REASON.CONVERGED_FNORM_RELATIVE
+        return REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
+
+    # ------------------------------------------------------------------ one load step
+    def solve(self, x, lam):
+        """Newton at load factor lam from x (updated in place): (iterations, |R|, e0) or raises FloatingPointError."""
+        self.lam, self.e0 = lam, None
+        t0, c0 = time.perf_counter(), self.calls
+        try:
+            self.snes.solve(None, x)
+        except PETSc.Error as exc:
+            raise FloatingPointError(f"PETSc error {exc}") from None
+        finally:
+            self.linear_time = (time.perf_counter() - t0) - (self.calls - c0)
+        reason = self.snes.getConvergedReason()
+        if reason <= 0:
+            raise FloatingPointError(f"SNES {reason_name(reason)} after {self.snes.getIterationNumber()} iterations")
+        return self.snes.getIterationNumber(), self.R_cur.norm(), self.e0 or 0.0
+
+
+def reason_name(reason):
+    names = {v: k for k, v in vars(REASON).items() if isinstance(v, int)}
+    return names.get(reason, str(reason))
+
+
+def solve_static(problem, settings, points=(), progress=True, petsc_options=None, stream=sys.stderr):
+    """Load-stepped static solve; records the output-point displacements of every converged step.
+
+    Raises FenicsxSolveError (with the partial result) when a step fails after max_cutbacks halvings.
+    """
+    t_start = time.perf_counter()
+    comm = problem.comm
+    log = (lambda msg: print(msg, file=stream, flush=True)) if progress and comm.rank == 0 else None
+    assembly0 = problem.timing["assembly"]
+    newton = NewtonSolver(problem, settings, petsc_options, log)
+    try:
+        return _step(problem, settings, points, newton, log, t_start, assembly0)
+    finally:
+        newton.close()
+
+
+def _step(problem, settings, points, newton, log, t_start, assembly0):
+    """The load-stepping loop of solve_static."""
+    res = FenicsxStaticResult(problem)
+    u, lam = problem.initial(), 0.0
+    history = []  # the last two converged (lam, u)
+    nominal = 1.0 / settings.load_steps
+    dlam, cuts_in_a_row = nominal, 0
+    res.u = u
+    while lam < 1.0 - 1e-14:
+        target = min(1.0, lam + dlam)
+        guess = u.copy()
+        if len(history) >= 2:  # secant predictor from the last two converged states
+            (l1, u1), (l0, u0) = history[-1], history[-2]
+            guess.axpy((target - l1) / (l1 - l0), u1 - u0)
+        try:
+            its, rnorm, e0 = newton.solve(guess, target)
+            res.timing["linear_solve"] += newton.linear_time
+        except FloatingPointError as exc:
+            res.timing["linear_solve"] += newton.linear_time
+            res.cutbacks += 1
+            cuts_in_a_row += 1
+            if log:
+                log(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
+            if cuts_in_a_row > settings.max_cutbacks:
+                res.message = (f"static solve: Newton failed at load factor {target:.6f} after "
+                               f"{settings.max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
+                _finish(res, problem, t_start, assembly0)
+                raise FenicsxSolveError(res.message, res) from None
+            dlam /= 2.0
+            continue
+        u, lam = guess, target
+        cuts_in_a_row = 0
+        if newton.e_floor == 0.0:
+            newton.e_floor = e0
+        history = (history + [(lam, u)])[-2:]
+        res.u = u
+        res.states.append((lam, its, problem.point_displacements(u, points)))
+        res.final_residual = rnorm
+        if log:
+            log(f"  load step {len(res.states):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
+        dlam = min(nominal, 2.0 * dlam)
+    res.converged = True
+    _finish(res, problem, t_start, assembly0)
+    return res
+
+
+def _finish(res, problem, t_start, assembly0):
+    res.timing["total"] = time.perf_counter() - t_start
+    res.timing["assembly"] = problem.timing["assembly"] - assembly0

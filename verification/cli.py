@@ -3,6 +3,7 @@
     ancf-plate run SCENE.toml [--backend direct|fenicsx] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
     ancf-plate check SCENE.toml
     ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
+    ancf-plate verify [--quick] [--out reports]   (same as python -m verification)
 
 Exit status: 0 success, 1 a solve that did not converge (last converged step saved), 2 bad input.
 """
@@ -86,7 +87,13 @@ def main(argv=None):
     msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
     msh.add_argument("scene")
     msh.add_argument("-o", "--output", default="mesh.msh", help="gmsh file (.msh); .vtu and .png are written beside it")
+    ver = sub.add_parser("verify", help="run the verification checks and studies, write reports/verification.md")
+    ver.add_argument("--quick", action="store_true", help="the CI subset")
+    ver.add_argument("--out", default="reports")
     args = parser.parse_args(argv)
+    if args.command == "verify":
+        from verification.report import main as verify_main
+        return verify_main((["--quick"] if args.quick else []) + ["--out", args.out])
 
     try:
         overrides = {"analysis": {"curvature": args.curvature}} if getattr(args, "curvature", None) else None

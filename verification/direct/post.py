@@ -43,3 +43,16 @@ def nodal_displacements(model, q):
     """Displacement r - X at the mesh nodes: (nodes, 3)."""
     qn = q.reshape(-1, 9)
     return qn[:, 0:3] - np.column_stack([model.mesh.nodes, np.zeros(model.mesh.num_nodes)])
+
+
+def strains_at(model, q, at):
+    """Membrane strain eps_m and curvature kappa (model's curvature form) at a point of the plate."""
+    from verification.direct.kinematics import epsilon_m, kappa
+    from verification.direct.model import DERIVS
+
+    mesh = model.mesh
+    e, xi, eta = mesh.locate(at)
+    tab = shape.tabulate(np.array([xi]), np.array([eta]), mesh.l[e:e + 1], mesh.w[e:e + 1])
+    qe = q[(9 * mesh.elements[e][:, None] + np.arange(9)).ravel()].reshape(12, 3)
+    g = np.concatenate([tab[d][0, 0] @ qe for d in DERIVS])
+    return epsilon_m(g)[0], kappa(g, model.form, np.array([0.0, 0.0, 1.0]))[0]

@@ -1,0 +1,5 @@
+import sys
+
+from verification.report import main
+
+sys.exit(main())

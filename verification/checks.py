@@ -1,0 +1,242 @@
+"""Verification checks: each compares one number with a reference under a stated tolerance.
+
+A check function returns a list of :class:`Check`; :data:`REGISTRY` lists them with the suite
+they belong to ("quick" ones also run in the full suite).  ``python -m verification`` (or
+``ancf-plate verify``) runs them and writes the report (:mod:`verification.report`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from formulation.scene import parse_scene
+from verification.analytic import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
+
+
+@dataclass
+class Check:
+    case: str
+    quantity: str
+    value: float
+    reference: float
+    source: str  # where the reference comes from
+    tolerance: float  # relative unless absolute is True
+    backend: str = "direct"
+    absolute: bool = False
+    wall: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def error(self):
+        diff = abs(self.value - self.reference)
+        return diff if self.absolute else diff / max(abs(self.reference), 1e-300)
+
+    @property
+    def passed(self):
+        return bool(np.isfinite(self.value)) and self.error <= self.tolerance
+
+    def as_dict(self):
+        return {**asdict(self), "error": self.error, "passed": self.passed}
+
+
+REGISTRY = []
+
+
+def check(quick=False):
+    def deco(fn):
+        REGISTRY.append((fn, quick))
+        return fn
+    return deco
+
+
+def _run(scene):
+    from verification.direct.run import run_direct
+
+    t0 = time.perf_counter()
+    result, ok = run_direct(scene, progress=False)
+    if not ok:
+        raise RuntimeError(result["solver"]["message"])
+    return result, time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------- scenes of the references
+E_STRIP, H_STRIP = 200e9, 1e-3
+
+
+def elastica_scene(alpha, nx, length=1.0, width=0.05, form="exact"):
+    """A nu = 0 cantilever strip under a dead transverse tip load P = alpha EI / L^2."""
+    P = alpha * E_STRIP * width * H_STRIP**3 / 12 / length**2
+    return parse_scene({
+        "title": f"elastica strip, P L^2 / EI = {alpha:g}", "plate": {"length": length, "width": width},
+        "materials": {"steel": {"youngs_modulus": E_STRIP, "poisson_ratio": 0.0, "density": 7800.0}},
+        "laminate": {"base": {"material": "steel", "thickness": H_STRIP}},
+        "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+        "loads": {"point": [{"at": [length, 0.0], "force": [0, 0, P / 2]}, {"at": [length, width], "force": [0, 0, P / 2]}]},
+        "analysis": {"curvature": form, "load_steps": max(10, int(2 * alpha)), "max_iterations": 40},
+        "outputs": {"points": [{"name": "tip", "at": [length, width / 2]}]},
+    })
+
+
+def bimorph_scene(voltage, nx, length=0.5, width=1e-3, unimorph=False, steps=8, form="exact"):
+    """A nu = 0 strip fully covered by piezo layers; bimorph: top +V, bottom -V (a pure moment);
+    unimorph: top actuator only (membrane and bending coupled through B)."""
+    top = {"material": "pzt", "thickness": 0.25e-3, "role": "actuator", "voltage": voltage}
+    patch = {"name": "piezo", "x": [0.0, length], "y": [0.0, width], "top": top}
+    if not unimorph:
+        patch["bottom"] = {**top, "voltage": -voltage}
+    return parse_scene({
+        "title": f"{'unimorph' if unimorph else 'bimorph'} strip, {voltage:g} V", "plate": {"length": length, "width": width},
+        "materials": {"base": {"youngs_modulus": 1e9, "poisson_ratio": 0.0, "density": 1200.0},
+                      "pzt": {"youngs_modulus": 2e9, "poisson_ratio": 0.0, "density": 1800.0, "e31": -10.0, "permittivity": 1e-8}},
+        "laminate": {"base": {"material": "base", "thickness": 0.5e-3}}, "patches": [patch],
+        "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+        "analysis": {"curvature": form, "load_steps": steps, "max_iterations": 40},
+        "outputs": {"points": [{"name": "tip", "at": [length, width / 2]}, {"name": "probe", "at": [0.75 * length, width / 2]}]},
+    })
+
+
+def free_curvature(scene):
+    """CLT curvature and strain of the scene's (only) laminated stack."""
+    from verification.direct.model import build_model
+
+    model = build_model(scene)
+    sec = next(s for c, s in model.sections.items() if c)
+    return laminate_free_curvature(sec.A, sec.B, sec.D, model.n_act[0], model.m_act[0])
+
+
+# --------------------------------------------------------------------------- the checks
+@check(quick=True)
+def case1_vs_abaqus():
+    from verification import case1
+
+    out = []
+    tips = {}
+    for form in ("exact", "simplified"):
+        t0 = time.perf_counter()
+        tips[form] = case1.tip_deflection(form, 48)[0]
+        out.append(Check("paper case 1 (48 el.)", f"tip u_z, {form} curvature (m)", tips[form], case1.ABAQUS_TIP,
+                         "ABAQUS, paper sec. 3.1", 0.02, wall=time.perf_counter() - t0))
+    out.append(Check("paper case 1 (48 el.)", "tip u_z, simplified vs exact (m)", tips["simplified"], tips["exact"],
+                     "paper: the two forms agree", 0.005))
+    return out
+
+
+@check(quick=True)
+def elastica_quick():
+    return _elastica((1.0, 5.0), 16)
+
+
+@check()
+def elastica_full():
+    return _elastica((1.0, 2.0, 5.0, 10.0, 20.0), 32)
+
+
+def _elastica(alphas, nx):
+    out = []
+    for alpha in alphas:
+        x, z, _ = elastica_tip(alpha)
+        res, wall = _run(elastica_scene(alpha, nx))
+        d = res["steps"][-1]["points"][0]["displacement"]
+        tol = 2e-3 if nx < 32 else 2e-4
+        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx} el.)", "tip deflection w/L", d[2], z,
+                         "Euler elastica (Bisshopp-Drucker), shooting in verification.analytic", tol, wall=wall,
+                         extra={"newton_iterations": sum(res["solver"]["newton_iterations"])}))
+        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx} el.)", "tip x/L", 1.0 + d[0], x,
+                         "Euler elastica (Bisshopp-Drucker)", tol, wall=0.0))
+    return out
+
+
+@check(quick=True)
+def roll_up_quick():
+    return _roll_up((0.5, 1.0), 16, 2e-3)
+
+
+@check()
+def roll_up_full():
+    return _roll_up((0.25, 0.5, 1.0, 1.25), 32, 1e-4)
+
+
+def _roll_up(fractions, nx, tol):
+    """A bimorph strip rolled by its voltage into fractions of a full circle (k L = 2 pi fraction)."""
+    length = 0.5
+    _, kap1 = free_curvature(bimorph_scene(1.0, 1))
+    out = []
+    for frac in fractions:
+        volt = 2 * math.pi * frac / (length * kap1[0])
+        res, wall = _run(bimorph_scene(volt, nx, steps=max(4, int(16 * frac))))
+        d = res["steps"][-1]["points"][0]["displacement"]
+        x, z = roll_up_tip(kap1[0] * volt, length)
+        err = math.hypot(length + d[0] - x, d[2] - z) / length
+        out.append(Check(f"bimorph roll-up to {frac:g} circle ({nx} el.)", "|r_tip - r_arc| / L", err, 0.0,
+                         "circular arc of curvature M_E / D (pure bending)", tol, absolute=True, wall=wall,
+                         extra={"voltage": volt}))
+    return out
+
+
+@check(quick=True)
+def small_voltage_laminate_theory():
+    """Curvature far from the clamp at 0.1 mV against classical laminate theory: bimorph and unimorph.
+
+    The voltage is small enough for geometric linearity: at 1 V these compliant strips rotate by
+    ~0.02 rad and the tiny unimorph membrane strain (2.7e-6) is then resolved only on fine meshes
+    (24% off at 16 elements, 2e-5 at 64: membrane locking of the cubic element under rotation)."""
+    from verification.direct.model import build_model
+    from verification.direct.post import strains_at
+    from verification.direct.static import solve_static
+
+    out = []
+    for unimorph in (False, True):
+        scene = bimorph_scene(1e-4, 16, width=0.05, unimorph=unimorph, steps=1)
+        eps_ref, kap_ref = free_curvature(scene)
+        t0 = time.perf_counter()
+        res = solve_static(scene, build_model(scene), progress=False)
+        q = res.system.split(res.u)[0]
+        eps, kap = strains_at(res.system.model, q, (0.375, 0.025))
+        name = "unimorph" if unimorph else "bimorph"
+        out.append(Check(f"{name} strip at 0.1 mV (16 el.)", "kappa_xx at x = 0.75 L (1/m)", kap[0], kap_ref[0],
+                         "classical laminate theory (A, B, D of the stack)", 1e-5, wall=time.perf_counter() - t0))
+        if unimorph:
+            out.append(Check(f"{name} strip at 0.1 mV (16 el.)", "eps_xx at x = 0.75 L", eps[0], eps_ref[0],
+                             "classical laminate theory", 1e-5))
+    return out
+
+
+def first_frequency_scene(time_step=None, end_periods=4.2, nx=8):
+    """A nu = 0 strip released from a small static tip deflection, and its Euler-Bernoulli period."""
+    L, W, H, E, rho = 0.5, 0.05, 1e-3, 200e9, 7800.0
+    period = 2 * math.pi / euler_bernoulli_frequency(E * W * H**3 / 12, rho * W * H, L)
+    scene = parse_scene({
+        "title": "free vibration strip", "plate": {"length": L, "width": W},
+        "materials": {"steel": {"youngs_modulus": E, "poisson_ratio": 0.0, "density": rho}},
+        "laminate": {"base": {"material": "steel", "thickness": H}},
+        "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+        "histories": {"release": {"kind": "release"}},
+        "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, -5e-4], "history": "release"},
+                            {"at": [L, W], "force": [0, 0, -5e-4], "history": "release"}]},
+        "analysis": {"kind": "dynamic", "end_time": end_periods * period, "time_step": time_step or period / 100,
+                     "initial": "static", "load_steps": 1},
+        "outputs": {"points": [{"name": "tip", "at": [L, W / 2]}]},
+    })
+    return scene, period
+
+
+@check(quick=True)
+def first_frequency():
+    """Free vibration of a nu = 0 strip: period from zero crossings against Euler-Bernoulli."""
+    from verification.direct.run import run_direct
+
+    scene, period = first_frequency_scene()
+    t0 = time.perf_counter()
+    result, ok = run_direct(scene, progress=False)
+    t = np.array([h["t"] for h in result["history"]])
+    uz = np.array([h["points"][0]["displacement"][2] for h in result["history"]])
+    s = np.sign(uz)
+    idx = np.flatnonzero(s[:-1] * s[1:] < 0)
+    tc = t[idx] - uz[idx] * (t[idx + 1] - t[idx]) / (uz[idx + 1] - uz[idx])
+    measured = 2 * (tc[-1] - tc[0]) / (len(tc) - 1)
+    return [Check("strip free vibration (8 el., 100 steps/period)", "first period (s)", measured, period,
+                  "Euler-Bernoulli cantilever 1.8751^2 sqrt(EI / rho A L^4)", 0.01, wall=time.perf_counter() - t0)]

@@ -1,0 +1,136 @@
+"""``python -m verification [--quick] [--out reports]``: run every check and study, write the report.
+
+Writes OUT/verification.md (every number, its reference and tolerance, pass/fail), OUT/verification.json
+and PNG work-precision plots; exits 1 if any check fails.  ``--quick`` runs the subset meant for CI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import sys
+import time
+from pathlib import Path
+
+from verification import checks as checks_mod
+from verification import studies
+
+
+def _fmt(v):
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        return f"{v:.6g}"
+    return str(v)
+
+
+def run_checks(quick, log):
+    results = []
+    for fn, is_quick in checks_mod.REGISTRY:
+        if quick and not is_quick:
+            continue
+        t0 = time.perf_counter()
+        try:
+            got = fn()
+        except Exception as exc:  # a check that cannot run is a failed check, reported with its reason
+            got = [checks_mod.Check(fn.__name__, f"could not run: {type(exc).__name__}: {exc}", math.nan, 0.0, "-", 0.0)]
+        results += got
+        log(f"  {fn.__name__}: {sum(c.passed for c in got)}/{len(got)} passed ({time.perf_counter() - t0:.1f} s)")
+    return results
+
+
+def plot_work_precision(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for case in dict.fromkeys(r["case"] for r in rows):
+        for backend in dict.fromkeys(r["backend"] for r in rows if r["case"] == case):
+            rs = [r for r in rows if r["case"] == case and r["backend"] == backend and r["error"] > 0]
+            ax.loglog([r["wall"] for r in rs], [r["error"] for r in rs], "o-", label=f"{case} ({backend})")
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel("relative error against the reference")
+    ax.set_title("Work-precision")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_report(out, checks, wp_rows, stab_rows, quick, wall):
+    passed = sum(c.passed for c in checks)
+    lines = [
+        "# Verification report", "",
+        f"Mode: {'quick' if quick else 'full'}; {passed} of {len(checks)} checks passed; total {wall:.0f} s on "
+        f"{platform.machine()}, Python {platform.python_version()}.",
+        "Produced by `python -m verification" + (" --quick" if quick else "") + "`. Relative errors unless marked (abs).", "",
+        "## Checks", "",
+        "| case | quantity | back end | value | reference | source | error | tolerance | wall (s) | |",
+        "|---|---|---|---:|---:|---|---:|---:|---:|---|",
+    ]
+    for c in checks:
+        lines.append(f"| {c.case} | {c.quantity} | {c.backend} | {_fmt(c.value)} | {_fmt(c.reference)} | {c.source} | "
+                     f"{c.error:.2e}{' (abs)' if c.absolute else ''} | {c.tolerance:g} | {c.wall:.2f} | {'pass' if c.passed else '**FAIL**'} |")
+    lines += ["", "## Error against run time (mesh refinement)", "",
+              "| case | back end | mesh | curvature | result | reference (kind) | error | wall (s) | Newton its |",
+              "|---|---|---|---|---:|---|---:|---:|---:|"]
+    for r in wp_rows:
+        lines.append(f"| {r['case']} | {r['backend']} | {r['mesh']} | {r['form']} | {_fmt(r['result'])} | "
+                     f"{_fmt(r['reference'])} ({r['reference_kind']}) | {r['error']:.2e} | {r['wall']:.2f} | {r['newton']} |")
+    lines += ["", "Observed orders (log2 of error ratios per mesh doubling):", ""]
+    for case, orders in studies.observed_orders(wp_rows).items():
+        lines.append(f"- {case}: " + ", ".join(f"{p:.2f}" for p in orders))
+    lines += ["", "Plot: `work_precision.png`. The paper case 1 error is against ABAQUS (itself a discretisation), so it",
+              "levels off at the model difference (0.6%) instead of falling.", "",
+              "## Stability on stiff and extreme cases", "",
+              "| group | case | back end | converged | load steps | cut-backs | Newton its | cond_1(K) | result | error | wall (s) | note |",
+              "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in stab_rows:
+        lines.append(f"| {r['group']} | {r['case']} | {r['backend']} | {'yes' if r['converged'] else 'no'} | {r['steps']} | "
+                     f"{r['cutbacks']} | {r['newton']} | {_fmt(r['cond'])} | {_fmt(r['result'])} | "
+                     f"{_fmt(r['error'])} | {r['wall']:.2f} | {r['message'][:80]} |")
+    lines += ["", "For the time-step rows the error column is the largest energy drift |E(t) - E(0)| / E(0) of a free",
+              "vibration with rho_inf = 1 (energy conserved by the scheme up to the nonlinearity and Newton tolerance)."]
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "verification.md").write_text("\n".join(lines) + "\n")
+    (out / "verification.json").write_text(json.dumps(
+        {"quick": quick, "checks": [c.as_dict() for c in checks], "work_precision": wp_rows, "stability": stab_rows},
+        indent=1, default=lambda o: None if isinstance(o, float) and not math.isfinite(o) else str(o)) + "\n")
+    if wp_rows:
+        plot_work_precision(wp_rows, out / "work_precision.png")
+    return passed == len(checks)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m verification", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="the CI subset")
+    ap.add_argument("--out", default="reports")
+    args = ap.parse_args(argv)
+
+    def log(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    log("checks:")
+    checks = run_checks(args.quick, log)
+    log("work-precision study")
+    wp = studies.work_precision(meshes=(4, 8, 16) if args.quick else (4, 8, 16, 32))
+    log("stability study")
+    stab = studies.stability(quick=args.quick) + studies.dynamic_time_steps(quick=args.quick)
+    ok = write_report(Path(args.out), checks, wp, stab, args.quick, time.perf_counter() - t0)
+    failed = [c for c in checks if not c.passed]
+    for c in failed:
+        log(f"FAIL: {c.case}: {c.quantity}: {c.value} vs {c.reference} (error {c.error:.3g} > {c.tolerance:g})")
+    print(f"{sum(c.passed for c in checks)} passed, {len(failed)} failed")
+    print(f"wrote {args.out}/verification.md")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

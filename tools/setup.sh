@@ -28,6 +28,7 @@ stamp=.venv/.installed-$(sha1sum pyproject.toml | cut -c1-12)
 if [ ! -f "$stamp" ]; then
   .venv/bin/python -m pip install -q --no-build-isolation -c .venv/constraints.txt -e . >/dev/null
   .venv/bin/python -m pip install -q -c .venv/constraints.txt ruff >/dev/null 2>&1 || echo "setup: ruff not installed (optional)" >&2
+  .venv/bin/python -m pip install -q -c .venv/constraints.txt exudyn >/dev/null 2>&1 || echo "setup: exudyn not installed (optional peer)" >&2
   rm -f .venv/.installed-*; touch "$stamp"
 fi
 .venv/bin/python -c 'import numpy, sys; sys.exit(0 if numpy.__file__.startswith("/usr/") else "setup: numpy is not Debian'"'"'s")'

@@ -240,3 +240,43 @@ def first_frequency():
     measured = 2 * (tc[-1] - tc[0]) / (len(tc) - 1)
     return [Check("strip free vibration (8 el., 100 steps/period)", "first period (s)", measured, period,
                   "Euler-Bernoulli cantilever 1.8751^2 sqrt(EI / rho A L^4)", 0.01, wall=time.perf_counter() - t0)]
+
+
+def corner_plate_scene(nx=6, ny=4, force=-20.0):
+    """A mechanical 0.6 m x 0.4 m cantilever plate (the case 2 base, no piezo) under a corner force."""
+    return parse_scene({
+        "title": "plate under a corner force", "plate": {"length": 0.6, "width": 0.4},
+        "materials": {"al": {"youngs_modulus": 73e9, "poisson_ratio": 0.3, "density": 2700.0}},
+        "laminate": {"base": {"material": "al", "thickness": 2e-3}},
+        "mesh": {"nx": nx, "ny": ny}, "boundary": {"clamped": ["x=0"]},
+        "loads": {"point": [{"at": [0.6, 0.4], "force": [0, 0, force]}]},
+        "analysis": {"load_steps": 10, "max_iterations": 40},
+        "outputs": {"points": [{"name": "corner", "at": [0.6, 0.4]}]},
+    })
+
+
+@check(quick=True)
+def exudyn_peer():
+    """Exudyn's ObjectANCFThinPlate on the same meshes and nodal loads (optional extra)."""
+    from verification import peer_exudyn
+
+    if not peer_exudyn.available():
+        return [Check("Exudyn peer", "not installed (pip install exudyn)", math.nan, 0.0, "-", 0.0, backend="exudyn")]
+    cases = [("paper case 1 (48 el.)", load_case1(), "tip"), ("elastica strip, PL^2/EI = 5 (16 el.)", elastica_scene(5.0, 16), "tip"),
+             ("plate corner force 20 N (6 x 4 el.)", corner_plate_scene(), "corner")]
+    out = []
+    for name, scene, point in cases:
+        ours, wall = _run(scene)
+        d = next(p for p in ours["steps"][-1]["points"] if p["name"] == point)["displacement"]
+        peer, wall_peer = peer_exudyn.solve_static_exudyn(scene)
+        out.append(Check(name, "u_z, Exudyn vs direct (m)", float(peer[point][2]), d[2],
+                         "direct back end, same mesh and nodal loads; Exudyn's curvature measure differs", 1e-4,
+                         backend="exudyn", wall=wall_peer, extra={"direct_wall": wall, "ratio": wall_peer / wall}))
+    return out
+
+
+def load_case1():
+    from formulation.scene import load_scene
+    from verification import case1
+
+    return load_scene(case1.SCENE)

@@ -34,7 +34,6 @@ def solve_static_exudyn(scene, newton_tolerance=1e-10):
 
     mesh = scene_mesh(scene)
     cover = element_patches(mesh, scene.patches)
-    nx, ny = scene.mesh.nx, scene.mesh.ny
     t0 = time.perf_counter()
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()

@@ -12,6 +12,9 @@ parameter rho_inf in [0, 1] (rho_inf = 1: no numerical dissipation, the trapezoi
     gamma = 1/2 - alpha_m + alpha_f,   beta = (1 - alpha_m + alpha_f)^2 / 4,
     residual at q_{n+1-af} = (1 - af) q_{n+1} + af q_n, inertia at a_{n+1-am}, loads at t_{n+1-af}.
 
+Newton per step is *modified*: the LU of the effective tangent (1-am)/(beta h^2) M + (1-af) K (+ C)
+is reused while it converges within REFACTOR_AFTER iterations (in dynamics the mass term dominates
+it and it changes slowly), refreshed otherwise; the converged state is the same, to tolerance.
 Fixed steps with Newton-failure cut-back and regrowth, or adaptive steps from the local error
 estimate e = h^2 (beta - 1/6) (a_{n+1} - a_n) (Zienkiewicz-Xie).  Steps end on the output times.
 """
@@ -27,7 +30,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from verification.direct.model import System, build_model, element_kernels, element_mass, strain_energy
-from verification.direct.static import at_roundoff
+
+#: modified Newton: the effective tangent's LU is reused across iterations and steps and refreshed
+#: when a step needs more than this many iterations, when the step size changes, or after a failure
+REFACTOR_AFTER = 8
 
 
 class DynamicError(RuntimeError):
@@ -105,10 +111,14 @@ def solve_dynamic(scene, model=None, progress=True, stream=sys.stderr, initial_s
         K0[:, nf:] = 0.0
         C = (an.rayleigh_alpha * M + an.rayleigh_beta * K0.tocsr()).tocsr()
 
-    def residual(u_new, u_old, v_old, a_old, t_old, h, tangent=True):
+    def newmark(u_new, u_old, v_old, a_old, h):
+        """a_{n+1}, v_{n+1} from q_{n+1} (Newmark relations; voltages have no rates)."""
         a_new = (u_new - u_old - h * v_old) / (beta * h * h) - (0.5 / beta - 1.0) * a_old
         a_new[nf:] = 0.0
-        v_new = v_old + h * ((1.0 - gamma) * a_old + gamma * a_new)
+        return a_new, v_old + h * ((1.0 - gamma) * a_old + gamma * a_new)
+
+    def residual(u_new, u_old, v_old, a_old, t_old, h, tangent=True):
+        a_new, v_new = newmark(u_new, u_old, v_old, a_old, h)
         u_a = (1.0 - af) * u_new + af * u_old
         t_a = t_old + (1.0 - af) * h
         t0 = time.perf_counter()
@@ -143,6 +153,8 @@ def solve_dynamic(scene, model=None, progress=True, stream=sys.stderr, initial_s
     h_max = an.time_step
     h_min = an.min_time_step or an.time_step / 2**an.max_cutbacks
     h = h_max
+    lu = lu_h = None  # LU of the effective tangent, kept across iterations and steps (modified Newton)
+    k_scale = 0.0
     while t < an.end_time * (1 - 1e-12):
         h_try = min(h, next_out - t, an.end_time - t)
         ok, its = False, 0
@@ -151,24 +163,39 @@ def solve_dynamic(scene, model=None, progress=True, stream=sys.stderr, initial_s
         # strains after a concentrated load and doubles the Newton iterations)
         e0 = None
         rnorm = float("nan")
+        if lu is not None and lu_h != h_try:
+            lu = None  # the effective tangent depends on the step
         for its in range(1, an.max_iterations + 1):  # noqa: B007  (its is reported after the loop)
-            R, K, a_new, v_new = residual(u_new, u, v, a, t, h_try)
+            if lu is not None and its > REFACTOR_AFTER:
+                lu = None  # modified Newton is slow here: refresh the tangent
+            R, K, _, _ = residual(u_new, u, v, a, t, h_try, tangent=lu is None)
             rnorm = float(np.linalg.norm(R))
             if not np.isfinite(rnorm):
                 break
             t0 = time.perf_counter()
-            du = spla.spsolve(sp.csc_matrix(K), -R)
+            fresh = lu is None
+            if fresh:
+                try:
+                    lu, lu_h, k_scale = spla.splu(sp.csc_matrix(K)), h_try, np.abs(K.data).max()
+                except RuntimeError:  # singular
+                    break
+            du = lu.solve(-R)
             res.timing["linear_solve"] += time.perf_counter() - t0
             if not np.all(np.isfinite(du)):
                 break
             energy = abs(float(du @ R))
             e0 = energy if e0 is None else e0
             u_new = u_new + du
-            if energy <= an.tolerance * e0 or energy == 0.0 or at_roundoff(R, K, u_new[:nf]):
+            # round-off floor (as in the static solver), trusted only after an exact Newton update:
+            # a modified-Newton update leaves an error of first order in it
+            floor = 100 * np.finfo(float).eps * k_scale * np.abs(u_new[:nf]).max()
+            if energy <= an.tolerance * e0 or energy == 0.0 or (fresh and np.abs(R).max() <= floor):
                 ok = True
                 break
+        if not ok:
+            lu = None
         if ok:
-            _, _, a_new, v_new = residual(u_new, u, v, a, t, h_try, tangent=False)
+            a_new, v_new = newmark(u_new, u, v, a, h_try)
             if an.adaptive:
                 err = h_try**2 * abs(beta - 1.0 / 6.0) * np.linalg.norm(a_new[:nf] - a[:nf])
                 scale = max(np.linalg.norm(u_new[:nf] - u[:nf]), 1e-12 * np.linalg.norm(u[:nf]))

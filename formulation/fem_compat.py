@@ -59,16 +59,24 @@ if LEGACY:
 def custom_element(wcoeffs, x, M, nderivs, complete_degree, degree, discontinuous):
     """A scalar custom basix element on the reference quadrilateral (identity map).
 
-    x and M are given per topological dimension 0..2, as basix >= 0.9 wants them; the legacy call
-    also needs an (empty) entry for dimension 3.
+    x and M are given per topological dimension 0..2 of the cell; basix also wants an (empty) entry
+    for dimension 3, and 0.9 takes C-contiguous float64 arrays only.
     """
+    wcoeffs = np.ascontiguousarray(wcoeffs, dtype=np.float64)
+    x = [[np.ascontiguousarray(a, dtype=np.float64) for a in ent] for ent in x] + [[]]
+    M = [[np.ascontiguousarray(a, dtype=np.float64) for a in ent] for ent in M] + [[]]
     if LEGACY:
-        e = basix.create_custom_element(QUAD, [], wcoeffs, list(x) + [[]], list(M) + [[]], nderivs,
+        e = basix.create_custom_element(QUAD, [], wcoeffs, x, M, nderivs,
                                         basix.MapType.identity, discontinuous, complete_degree, degree)
         return _bw.BasixElement(e)
     space = basix.SobolevSpace.L2 if discontinuous else basix.SobolevSpace.H1
-    return _bu.custom_element(QUAD, [], wcoeffs, list(x), list(M), nderivs, basix.MapType.identity,
+    return _bu.custom_element(QUAD, [], wcoeffs, x, M, nderivs, basix.MapType.identity,
                               space, discontinuous, complete_degree, degree)
+
+
+def basix_element(element):
+    """The basix element behind a (scalar) UFL element: tabulate, dim, discontinuous, cell_type."""
+    return element.element if LEGACY else element.basix_element
 
 
 def blocked_element(element, n):

@@ -79,7 +79,7 @@ def dof_map_entries(V, model, element_of, col_q, nf, slots):
         for j in range(min(S, slots)):
             k = model.sensor_dof[e, j]
             if k >= 0:
-                rows.append(fc.cell_dofs(V.sub(1).sub(j), c)[:1])
+                rows.append(fc.cell_dofs(V.sub(1), c)[j:j + 1])  # the slots of a cell, in order
                 cols.append(np.array([nf + k]))
                 vals.append(np.ones(1))
                 qidx.append(np.array([-1]))
@@ -108,7 +108,9 @@ class PlateProblem:
         self.comm = comm or MPI.COMM_WORLD
         self.jit_options = dict(jit_options or {})
         self.timing = {"jit": 0.0, "assembly": 0.0}
+        self.jit_seconds = {}  # per compiled form
         self.dmesh, self.element_of = plate_mesh(self.comm, model.mesh)
+        self.cells_per_rank = self.comm.allgather(len(self.element_of))
         self.slots = max(1, model.cs.shape[1])
         self.V = fc.function_space(self.dmesh, up.plate_element(self.slots))
         imap = self.V.dofmap.index_map
@@ -121,8 +123,8 @@ class PlateProblem:
         self.n_gauss = quadrature_points_per_direction(model)
         self.Pi = up.internal_potential(self.u, self.data, model.form, self.n_gauss, self.slots)
         R, K = up.residual_and_tangent(self.Pi, self.u)
-        self.R_form = self._compile(R)
-        self.K_form = self._compile(K)
+        self.R_form = self._compile(R, "residual")
+        self.K_form = self._compile(K, "tangent")
         self._Pi_form = None
         self._build_map(reduced)
         self._b = fem.petsc.create_vector(self.R_form)
@@ -130,9 +132,10 @@ class PlateProblem:
         self._x = self.P.createVecLeft()
 
     # ------------------------------------------------------------------ set-up
-    def _compile(self, ufl_form):
+    def _compile(self, ufl_form, name):
         form, seconds = fc.compile_form(ufl_form, self.jit_options)
         self.timing["jit"] += seconds
+        self.jit_seconds[name] = seconds
         return form
 
     def _build_map(self, reduced):
@@ -197,7 +200,7 @@ class PlateProblem:
     def energy(self, u, lam):
         """Pi(u, lam), the total potential (its form is compiled on first use)."""
         if self._Pi_form is None:
-            self._Pi_form = self._compile(self.Pi)
+            self._Pi_form = self._compile(self.Pi, "energy")
         self.set_state(u, lam)
         internal = self.comm.allreduce(fem.assemble_scalar(self._Pi_form), op=MPI.SUM)
         return internal - lam * self.f.dot(u)
@@ -231,7 +234,8 @@ class PlateProblem:
         r, _ = up.position(self.u)
         t0 = time.perf_counter()
         expr = fc.expression_at(r - ufl.as_vector([X[0], X[1], 0.0]), fc.interpolation_points(V1), self.jit_options)
-        self.timing["jit"] += time.perf_counter() - t0
+        self.jit_seconds["displacement"] = time.perf_counter() - t0
+        self.timing["jit"] += self.jit_seconds["displacement"]
         disp = fem.Function(V1, name="displacement")
         disp.interpolate(expr)
         return disp
@@ -242,7 +246,7 @@ class PlateProblem:
         out = []
         for j in range(self.slots):
             f = fem.Function(V0, name="sensor_voltage" + (f"_{j}" if j else ""))
-            src = np.array([fc.cell_dofs(self.V.sub(1).sub(j), c)[0] for c in range(len(self.element_of))])
+            src = np.array([fc.cell_dofs(self.V.sub(1), c)[j] for c in range(len(self.element_of))])
             dst = np.array([V0.dofmap.cell_dofs(c)[0] for c in range(len(self.element_of))])
             f.x.array[dst] = self.u.x.array[src] if len(src) else 0.0
             out.append(f)

@@ -58,7 +58,8 @@ def result_of(scene, res, timing):
     }
     extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
              "unknowns": {"coordinates": problem.nf, "voltages": model.num_phi},
-             "mpi_ranks": problem.comm.size, "dolfinx": fc.dolfinx.__version__}
+             "mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank},
+             "dolfinx": fc.dolfinx.__version__}
     return result_dict(scene, "fenicsx", model.form, steps, sensor_voltages(model, phi), solver, timing, extra)
 
 
@@ -89,7 +90,7 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
         res, ok = exc.result, False
     if out is not None and res.states:
         write_fields(out, res)
-    timing = dict(res.timing, setup=setup, jit=problem.timing["jit"])
+    timing = dict(res.timing, setup=setup, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
     result = result_of(scene, res, timing)
     if out is not None and comm.rank == 0:
         write_json(Path(out) / "result.json", result)

@@ -137,8 +137,9 @@ class NewtonSolver:
         if not np.isfinite(energy):
             return REASON.DIVERGED_FNORM_NAN
         self.e0 = energy if self.e0 is None else self.e0
+        rnorm = self.R_prev.norm()  # collective: on every rank, logged on rank 0
         if self.log:
-            self.log(f"    newton {it:2d}  |R| = {self.R_prev.norm():.3e}  |du.R| = {energy:.3e}")
+            self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
         if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or self._at_roundoff(snes.getSolution()):
             return REASON.CONVERGED_FNORM_RELATIVE
         return REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
@@ -156,13 +157,20 @@ class NewtonSolver:
             self.linear_time = (time.perf_counter() - t0) - (self.calls - c0)
         reason = self.snes.getConvergedReason()
         if reason <= 0:
-            raise FloatingPointError(f"SNES {reason_name(reason)} after {self.snes.getIterationNumber()} iterations")
+            raise FloatingPointError(failure_message(reason, self.snes))
         return self.snes.getIterationNumber(), self.R_cur.norm(), self.e0 or 0.0
 
 
-def reason_name(reason):
+def failure_message(reason, snes):
+    """Why Newton stopped, in the direct back end's words where there is one."""
+    if reason == REASON.DIVERGED_MAX_IT:
+        return f"no convergence in {snes.getTolerances()[3]} iterations"
+    if reason == REASON.DIVERGED_FNORM_NAN:
+        return "non-finite residual"
+    if reason == REASON.DIVERGED_LINEAR_SOLVE:
+        return "singular tangent (linear solve failed)"
     names = {v: k for k, v in vars(REASON).items() if isinstance(v, int)}
-    return names.get(reason, str(reason))
+    return f"SNES {names.get(reason, reason)} after {snes.getIterationNumber()} iterations"
 
 
 def solve_static(problem, settings, points=(), progress=True, petsc_options=None, stream=sys.stderr):

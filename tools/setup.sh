@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKGS="python3-dolfinx python3-petsc4py python3-mpi4py python3-gmsh python3-meshio python3-scipy \
-python3-matplotlib python3-venv python3-pip python3-dev python3-pytest python3-setuptools libopenblas0-pthread \
+python3-matplotlib python3-numba python3-venv python3-pip python3-dev python3-pytest python3-setuptools libopenblas0-pthread \
 mpi-default-bin g++ make"
 missing=()
 for p in $PKGS; do

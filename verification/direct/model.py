@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from formulation import shape
 from formulation.laminate import M_VOIGT, field_sign, piezo_resultants
 from meshes import element_patches, mesh_for_scene
+from verification.direct import kernels_numba
 from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi
 
 DERIVS = ("x", "y", "xx", "yy", "xy")  # the blocks of g, in order
@@ -191,7 +192,11 @@ def element_kernels(model, qe, phie, lam, tangent=True, act=None):
     coordinates (9 * node + 3 * kind + component) then the element's S sensor voltages.
     Actuator resultants are lam * (n_act, m_act, w_act), or ``act`` = (n, m, w) when given
     (dynamics: each history group at its own factor).
+    This is the NumPy reference; the same is computed by the compiled :mod:`kernels_numba`
+    when Numba is importable (``ANCF_KERNEL=numpy`` forces this one).
     """
+    if kernels_numba.enabled():
+        return kernels_numba.element_kernels(model, qe, phie, lam, tangent, act)
     E, G = model.W.shape
     n_act, m_act, w_act = act if act is not None else (lam * model.n_act, lam * model.m_act, lam**2 * model.w_act)
     S = model.cs.shape[1]

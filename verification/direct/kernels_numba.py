@@ -1,0 +1,412 @@
+"""Compiled element kernels (Numba) of the direct back end: the same energy, force and tangent as
+the NumPy reference :func:`verification.direct.model.element_kernels`, about 10x faster.
+
+Selection: :func:`verification.direct.model.element_kernels` dispatches here when Numba is
+importable.  The environment variable ``ANCF_KERNEL`` chooses explicitly (read at every call):
+
+    ANCF_KERNEL=numpy           the NumPy reference (readable, vectorised over elements and points)
+    ANCF_KERNEL=numba           this module, one thread (the default when Numba is importable)
+    ANCF_KERNEL=numba-parallel  this module, elements in a Numba ``prange`` (threads:
+                                NUMBA_NUM_THREADS); only worth it on an otherwise idle machine
+
+The compiled code is cached on disk (``cache=True``, in ``__pycache__``), so the compile (some
+seconds, once per machine, Numba version and edit of this file) is not paid on later runs.
+
+What the loops compute, per element and Gauss point (g = (r_x, r_y, r_xx, r_yy, r_xy), 15
+values; the formulas are those of :mod:`verification.direct.kinematics`):
+
+* g = dN qe (5 x 12 by 12 x 3);
+* J = d(eps_m, kappa)/dg, 6 x 15, kept as its (r_x, r_y) columns J6 (6 x 6) and, in the column
+  block of a_k = (r_xx, r_yy, r_xy)_k, the single row kappa_k = zeta_k nn (nn = n, zeta_k =
+  c_k |n|^-p; linear form: nn = n0, zeta_k = c_k, and J6 has no kappa rows); eps_m has no
+  second-derivative columns;
+* psi and its resultants N, M; dpsi/dg = J^T (N, M);
+* H = d2psi/dg2 = J^T C J + N.d2eps + M.d2kappa with C = [[A, -B], [-B, D]] (A, B, D symmetric,
+  as :func:`formulation.laminate.laminate_abd` makes them).  By the structure of J the
+  (a_k, a_l) blocks are C_kl zeta_k zeta_l nn nn^T and the (r_x r_y, a_k) blocks
+  (C J6)_k zeta_k nn^T; M.d2kappa adds a 6 x 6 block on (r_x, r_y) and 6 x 3 blocks on
+  (r_x r_y, a_k) only (the (a_k, a_l) blocks of d2kappa vanish);
+* the chain to the 36 coordinates uses the kron(dN, I3) structure:
+  K_(a i)(b j) = sum_(q g) U_(a i j)(q g) dN_(g q b) with U_(a i j)(q g) = sum_p dN_(g p a) H_(p i)(q j),
+  H of all Gauss points being stored first; both sums run over contiguous vectors of length
+  5 G (padded to a multiple of 16) in 1-d helpers that LLVM vectorises; only b >= a is
+  computed (K is symmetric).
+
+Sensor voltages (E3 = sign phi / h) add the coupling -cs_j m.(J_eps - z_j J_kappa) and the
+diagonal -(permittivity / h)_j area.  Results equal the NumPy reference to round-off
+(tests/test_kernels.py: 1e-12 relative).
+"""
+
+from __future__ import annotations
+
+import os
+from functools import partial
+
+import numpy as np
+
+from formulation.laminate import M_VOIGT
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - then the NumPy reference is used
+    numba = None
+
+FORM_CODE = {"exact": 0, "simplified": 1, "linear": 2}
+CHOICES = ("numpy", "numba", "numba-parallel")
+AVAILABLE = numba is not None
+
+
+def choice():
+    """The kernel in use: ANCF_KERNEL if set, else "numba" when importable, else "numpy"."""
+    env = os.environ.get("ANCF_KERNEL", "").strip().lower()
+    if env:
+        if env not in CHOICES:
+            raise ValueError(f"ANCF_KERNEL={env!r}: expected one of {', '.join(CHOICES)}")
+        if env != "numpy" and not AVAILABLE:
+            raise ImportError(f"ANCF_KERNEL={env}: numba is not importable")
+        return env
+    return "numba" if AVAILABLE else "numpy"
+
+
+def enabled():
+    """True when :func:`verification.direct.model.element_kernels` should dispatch here."""
+    return choice() != "numpy"
+
+
+def element_kernels(model, qe, phie, lam, tangent=True, act=None, parallel=None):
+    """Same contract as :func:`verification.direct.model.element_kernels`, compiled.
+
+    Returns (energy (E,), f (E, 36 + S), K (E, 36 + S, 36 + S) or None).
+    """
+    if parallel is None:
+        parallel = choice() == "numba-parallel"
+    n_act, m_act, w_act = act if act is not None else (lam * model.n_act, lam * model.m_act, lam**2 * model.w_act)
+    E, G = model.W.shape
+    S = model.cs.shape[1]
+
+    def arr(a, shape=None):
+        a = np.asarray(a, dtype=np.float64)
+        return np.ascontiguousarray(a if shape is None else np.broadcast_to(a, shape))
+
+    phie = arr(phie, (E, S))
+    cphi = model.cs * phie
+    n_e = arr(n_act + np.sum(cphi, 1)[:, None] * M_VOIGT, (E, 3))
+    m_e = arr(m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT, (E, 3))
+    w_elec = arr(w_act - 0.5 * np.sum(model.ks * phie**2, 1), (E,))
+    energy = np.empty(E)
+    f = np.empty((E, 36 + S))
+    K = np.empty((E if tangent else 0, 36 + S, 36 + S))
+    loop = partial(_parallel, max(1, min(E, 4 * numba.get_num_threads()))) if parallel else _serial
+    loop(FORM_CODE[model.form], bool(tangent), arr(qe, (E, 12, 3)), arr(model.dN), arr(model.W),
+         arr(model.n0, (E, G, 3)), arr(model.A), arr(model.B), arr(model.D), n_e, m_e, arr(model.cs),
+         arr(model.zs), arr(model.ks), phie, w_elec, arr(M_VOIGT), energy, f, K)
+    return energy, f, (K if tangent else None)
+
+
+# ------------------------------------------------------------------------------------------------
+# compiled code
+
+
+def _jit(**kw):
+    """numba.njit(cache=True, error_model="numpy", **kw), or the plain function without Numba."""
+    if numba is None:
+        return lambda fn: fn
+    return numba.njit(cache=True, error_model="numpy", **kw)
+
+
+_FAST = {"reassoc", "contract"}  # reassociation lets LLVM vectorise the sums of the helpers
+_u64 = numba.uint64 if numba is not None else int
+
+
+# The helpers index with unsigned offsets: signed ones get a negative-index test that keeps LLVM
+# from vectorising the loop.
+@_jit(fastmath=_FAST)
+def _mul(out, oo, x, xo, y, yo, n):
+    """out[oo:oo+n] = x[xo:xo+n] * y[yo:yo+n]."""
+    oo, xo, yo = _u64(oo), _u64(xo), _u64(yo)
+    for k in range(_u64(n)):
+        out[oo + k] = x[xo + k] * y[yo + k]
+
+
+@_jit(fastmath=_FAST)
+def _fmadd(out, oo, x, xo, y, yo, n):
+    """out[oo:oo+n] += x[xo:xo+n] * y[yo:yo+n]."""
+    oo, xo, yo = _u64(oo), _u64(xo), _u64(yo)
+    for k in range(_u64(n)):
+        out[oo + k] += x[xo + k] * y[yo + k]
+
+
+@_jit(fastmath=_FAST)
+def _dot(x, xo, y, yo, n):
+    """x[xo:xo+n] . y[yo:yo+n]."""
+    xo, yo = _u64(xo), _u64(yo)
+    acc = 0.0
+    for k in range(_u64(n)):
+        acc += x[xo + k] * y[yo + k]
+    return acc
+
+
+@_jit()
+def _padded(G):
+    """Length of the (q, g) vectors: 5 G rounded up to a multiple of 16 (the pad stays zero)."""
+    return (5 * G + 15) // 16 * 16
+
+
+@_jit()
+def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
+             Hp, dNa, dNt, U):
+    """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays are overwritten."""
+    G = W.shape[1]
+    S = cs.shape[1]
+    gv, C6, J6, CJ, H, Kqp = np.empty((5, 3)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((15, 15)), np.empty((36, max(S, 1)))
+    jn, ds, dT, X, dps, Cs = np.empty((3, 6)), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(15), np.empty(15)
+    kap, eps, zeta, nn, res = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(6)
+    n = _padded(G)
+    p = 3.0 if form == 0 else 1.0
+    for r in range(3):
+        for c in range(3):
+            C6[r, c] = A[e, r, c]
+            C6[r, 3 + c] = -B[e, r, c]
+            C6[3 + r, c] = -B[e, c, r]
+            C6[3 + r, 3 + c] = D[e, r, c]
+    fe = f[e]
+    fe[:] = 0.0
+    if tangent:
+        Kqp[:] = 0.0
+        # shape function derivatives as vectors over (q, g): dNt[b, q G + g] = dN_(g q b), and
+        # dNa[a, p, q G + g] = dN_(g p a) for every q
+        for a in range(12):
+            for pp in range(5):
+                for gp in range(G):
+                    d = dN[e, gp, pp, a]
+                    dNt[a * n + pp * G + gp] = d
+                    for q in range(5):
+                        dNa[(5 * a + pp) * n + q * G + gp] = d
+    en = 0.0
+    area = 0.0
+    for gp in range(G):
+        w = W[e, gp]
+        area += w
+        # local state g = dN qe
+        for k in range(5):
+            for i in range(3):
+                acc = 0.0
+                for a in range(12):
+                    acc += dN[e, gp, k, a] * qe[e, a, i]
+                gv[k, i] = acc
+        rx0, rx1, rx2 = gv[0, 0], gv[0, 1], gv[0, 2]
+        ry0, ry1, ry2 = gv[1, 0], gv[1, 1], gv[1, 2]
+        eps[0] = 0.5 * ((rx0 * rx0 + rx1 * rx1 + rx2 * rx2) - 1.0)
+        eps[1] = 0.5 * ((ry0 * ry0 + ry1 * ry1 + ry2 * ry2) - 1.0)
+        eps[2] = rx0 * ry0 + rx1 * ry1 + rx2 * ry2
+        # J6 = d(eps, kappa)/d(r_x, r_y); kappa_k = ... + zeta_k nn . a_k
+        J6[:] = 0.0
+        for i in range(3):
+            J6[0, i] = gv[0, i]
+            J6[1, 3 + i] = gv[1, i]
+            J6[2, i] = gv[1, i]
+            J6[2, 3 + i] = gv[0, i]
+        sp = 0.0
+        s = 1.0
+        if form == 2:
+            for i in range(3):
+                nn[i] = n0[e, gp, i]
+            for k in range(3):
+                ck = 2.0 if k == 2 else 1.0
+                zeta[k] = ck
+                kap[k] = ck * (nn[0] * gv[2 + k, 0] + nn[1] * gv[2 + k, 1] + nn[2] * gv[2 + k, 2])
+        else:
+            nn[0] = rx1 * ry2 - rx2 * ry1
+            nn[1] = rx2 * ry0 - rx0 * ry2
+            nn[2] = rx0 * ry1 - rx1 * ry0
+            s = np.sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2])
+            sp = 1.0 / (s * s * s) if form == 0 else 1.0 / s
+            # dn/d(r_x, r_y) = [-[r_y]x, [r_x]x]
+            jn[0, 0], jn[0, 1], jn[0, 2] = 0.0, ry2, -ry1
+            jn[1, 0], jn[1, 1], jn[1, 2] = -ry2, 0.0, ry0
+            jn[2, 0], jn[2, 1], jn[2, 2] = ry1, -ry0, 0.0
+            jn[0, 3], jn[0, 4], jn[0, 5] = 0.0, -rx2, rx1
+            jn[1, 3], jn[1, 4], jn[1, 5] = rx2, 0.0, -rx0
+            jn[2, 3], jn[2, 4], jn[2, 5] = -rx1, rx0, 0.0
+            for c in range(6):
+                ds[c] = (nn[0] * jn[0, c] + nn[1] * jn[1, c] + nn[2] * jn[2, c]) / s
+            for k in range(3):
+                ck = 2.0 if k == 2 else 1.0
+                a0, a1, a2 = gv[2 + k, 0], gv[2 + k, 1], gv[2 + k, 2]
+                t = a0 * nn[0] + a1 * nn[1] + a2 * nn[2]
+                kap[k] = ck * t * sp
+                zeta[k] = ck * sp
+                coef = p * (t * sp / s)
+                for c in range(6):
+                    J6[3 + k, c] = ck * ((a0 * jn[0, c] + a1 * jn[1, c] + a2 * jn[2, c]) * sp - coef * ds[c])
+        # psi and its resultants res = (N, M)
+        val = 0.0
+        for r in range(3):
+            ae = A[e, r, 0] * eps[0] + A[e, r, 1] * eps[1] + A[e, r, 2] * eps[2]
+            bk = B[e, r, 0] * kap[0] + B[e, r, 1] * kap[1] + B[e, r, 2] * kap[2]
+            be = B[e, r, 0] * eps[0] + B[e, r, 1] * eps[1] + B[e, r, 2] * eps[2]
+            dk = D[e, r, 0] * kap[0] + D[e, r, 1] * kap[1] + D[e, r, 2] * kap[2]
+            res[r] = ae - bk - n_e[e, r]
+            res[3 + r] = dk - be + m_e[e, r]
+            val += 0.5 * eps[r] * ae - eps[r] * bk + 0.5 * kap[r] * dk - eps[r] * n_e[e, r] + kap[r] * m_e[e, r]
+        en += w * val
+        # force: f_(a i) += w sum_p dN_pa dpsi_(p i), dpsi = J^T res
+        for c in range(6):
+            acc = 0.0
+            for r in range(6):
+                acc += res[r] * J6[r, c]
+            dps[c] = w * acc
+        for k in range(3):
+            for j in range(3):
+                dps[6 + 3 * k + j] = w * res[3 + k] * zeta[k] * nn[j]
+        for a in range(12):
+            for i in range(3):
+                acc = 0.0
+                for pp in range(5):
+                    acc += dN[e, gp, pp, a] * dps[3 * pp + i]
+                fe[3 * a + i] += acc
+        meps = mv[0] * eps[0] + mv[1] * eps[1] + mv[2] * eps[2]
+        mkap = mv[0] * kap[0] + mv[1] * kap[1] + mv[2] * kap[2]
+        for j in range(S):
+            fe[36 + j] += w * (-cs[e, j] * (meps - zs[e, j] * mkap) - ks[e, j] * phie[e, j])
+        if not tangent:
+            continue
+
+        # H = w (J^T C J + N.d2eps + M.d2kappa): upper triangle, then mirrored
+        for r in range(6):
+            for c in range(6):
+                acc = 0.0
+                for m in range(6):
+                    acc += C6[r, m] * J6[m, c]
+                CJ[r, c] = w * acc
+        for r in range(6):
+            for c in range(r, 6):
+                acc = 0.0
+                for m in range(6):
+                    acc += J6[m, r] * CJ[m, c]
+                H[r, c] = acc
+            for k in range(3):
+                acc = 0.0
+                for m in range(6):
+                    acc += J6[m, r] * C6[m, 3 + k]
+                v = w * acc * zeta[k]
+                for j in range(3):
+                    H[r, 6 + 3 * k + j] = v * nn[j]
+        for k in range(3):
+            for m in range(k, 3):
+                v = w * C6[3 + k, 3 + m] * zeta[k] * zeta[m]
+                for i in range(3):
+                    for j in range(3):
+                        H[6 + 3 * k + i, 6 + 3 * m + j] = v * nn[i] * nn[j]
+        wN0, wN1, wN2 = w * res[0], w * res[1], w * res[2]
+        for i in range(3):
+            H[i, i] += wN0
+            H[3 + i, 3 + i] += wN1
+            H[i, 3 + i] += wN2
+        if form != 2:
+            # M.d2kappa (see kinematics.kappa_hessian), weights wk = M c
+            wk0, wk1, wk2 = res[3], res[4], 2.0 * res[5]
+            ab0 = wk0 * gv[2, 0] + wk1 * gv[3, 0] + wk2 * gv[4, 0]
+            ab1 = wk0 * gv[2, 1] + wk1 * gv[3, 1] + wk2 * gv[4, 1]
+            ab2 = wk0 * gv[2, 2] + wk1 * gv[3, 2] + wk2 * gv[4, 2]
+            T = ab0 * nn[0] + ab1 * nn[1] + ab2 * nn[2]
+            for c in range(6):
+                dT[c] = ab0 * jn[0, c] + ab1 * jn[1, c] + ab2 * jn[2, c]
+            c1 = p * sp / s
+            c2 = p * (p + 1.0) * T * sp / (s * s)
+            c3 = p * T * sp / s
+            # X = sp [abar] - c1 (dT ds + ds dT) + c2 ds ds - c3 (jn^T jn + [n] - ds ds) / s
+            for r in range(6):
+                for c in range(r, 6):
+                    jj = jn[0, r] * jn[0, c] + jn[1, r] * jn[1, c] + jn[2, r] * jn[2, c]
+                    X[r, c] = (-c1 * (dT[r] * ds[c] + ds[r] * dT[c]) + c2 * ds[r] * ds[c]
+                               - c3 * ((jj - ds[r] * ds[c]) / s))
+            # cross blocks [v] = (v . d2n)[r_x, r_y] = -[v]x, v = sp abar - c3 n / s
+            v0 = sp * ab0 - c3 * nn[0] / s
+            v1 = sp * ab1 - c3 * nn[1] / s
+            v2 = sp * ab2 - c3 * nn[2] / s
+            X[0, 4] += v2
+            X[0, 5] -= v1
+            X[1, 3] -= v2
+            X[1, 5] += v0
+            X[2, 3] += v1
+            X[2, 4] -= v0
+            for r in range(6):
+                for c in range(r, 6):
+                    H[r, c] += w * X[r, c]
+            # (r_x r_y, a_k) blocks: wk_k (sp jn^T - c1 ds n^T)
+            for k in range(3):
+                wk = w * (wk0 if k == 0 else (wk1 if k == 1 else wk2))
+                for r in range(6):
+                    for j in range(3):
+                        H[r, 6 + 3 * k + j] += wk * (sp * jn[j, r] - c1 * ds[r] * nn[j])
+        for r in range(15):
+            for c in range(r):
+                H[r, c] = H[c, r]
+        # Hp[(i j), p, q G + g] = H_(p i)(q j)
+        for i in range(3):
+            for j in range(3):
+                for pp in range(5):
+                    o = ((3 * i + j) * 5 + pp) * n + gp
+                    for q in range(5):
+                        Hp[o + q * G] = H[3 * pp + i, 3 * q + j]
+        # sensors: d2psi/dg dphi_j = -cs_j m.(J_eps - z_j J_kappa)
+        for j in range(S):
+            cw = -cs[e, j] * w
+            z = zs[e, j]
+            for c in range(6):
+                Cs[c] = cw * ((mv[0] * J6[0, c] + mv[1] * J6[1, c] + mv[2] * J6[2, c])
+                              - z * (mv[0] * J6[3, c] + mv[1] * J6[4, c] + mv[2] * J6[5, c]))
+            for k in range(3):
+                for i in range(3):
+                    Cs[6 + 3 * k + i] = -cw * z * mv[k] * zeta[k] * nn[i]
+            for a in range(12):
+                for i in range(3):
+                    acc = 0.0
+                    for pp in range(5):
+                        acc += dN[e, gp, pp, a] * Cs[3 * pp + i]
+                    Kqp[3 * a + i, j] += acc
+    energy[e] = en + w_elec[e] * area
+    if not tangent:
+        return
+    # the chain, row (a i j) of U = dN^T H at a time, then K = U dN, as vectors over (q, g)
+    Ke = K[e]
+    for a in range(12):
+        for i in range(3):
+            for j in range(3):
+                h = (3 * i + j) * 5 * n
+                _mul(U, 0, dNa, 5 * a * n, Hp, h, n)
+                for pp in range(1, 5):
+                    _fmadd(U, 0, dNa, (5 * a + pp) * n, Hp, h + pp * n, n)
+                for b in range(a, 12):
+                    v = _dot(U, 0, dNt, b * n, n)
+                    Ke[3 * a + i, 3 * b + j] = v
+                    if b > a:
+                        Ke[3 * b + j, 3 * a + i] = v
+    for j in range(S):
+        for r in range(36):
+            Ke[r, 36 + j] = Kqp[r, j]
+            Ke[36 + j, r] = Kqp[r, j]
+        for k in range(S):
+            Ke[36 + j, 36 + k] = 0.0
+        Ke[36 + j, 36 + j] = -ks[e, j] * area
+
+
+@_jit()
+def _serial(form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
+    n = _padded(W.shape[1])
+    Hp, dNa, dNt, U = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n)
+    for e in range(qe.shape[0]):
+        _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
+                 Hp, dNa, dNt, U)
+
+
+@_jit(parallel=True)
+def _parallel(chunks, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
+    E = qe.shape[0]
+    for c in numba.prange(chunks):
+        n = _padded(W.shape[1])
+        Hp, dNa, dNt, U = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n)
+        for e in range(c * E // chunks, (c + 1) * E // chunks):
+            _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
+                     Hp, dNa, dNt, U)

@@ -7,7 +7,9 @@ this module branches on a version: it asks for elements, spaces, meshes, forms a
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import logging
 import time
 from pathlib import Path
 
@@ -125,8 +127,10 @@ def create_quad_mesh(comm, cells, x):
     cells = np.asarray(cells, dtype=np.int64)
     x = np.ascontiguousarray(x, dtype=np.float64)
     if LEGACY:
-        domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.quadrilateral, 1))
-        return dmesh.create_mesh(comm, cells, x, domain, ghost_mode=dmesh.GhostMode.none)
+        # variant given: FFCx 0.5 otherwise sets it on the mesh's element while compiling the first form,
+        # which changes the signature of every later form on that mesh (a spurious JIT cache miss)
+        q1 = ufl.FiniteElement("Lagrange", ufl.quadrilateral, 1, variant="equispaced")
+        return dmesh.create_mesh(comm, cells, x, ufl.Mesh(ufl.VectorElement(q1)), ghost_mode=dmesh.GhostMode.none)
     domain = ufl.Mesh(_bu.element("Lagrange", "quadrilateral", 1, shape=(2,)))
     return dmesh.create_mesh(comm, cells, x, domain, partitioner=dmesh.create_cell_partitioner(dmesh.GhostMode.none))
 
@@ -155,15 +159,28 @@ def cell_dofs(space, cell):
 
 
 # --------------------------------------------------------------------------- forms and vectors
+@contextlib.contextmanager
+def quiet_build():
+    """Drop the INFO records (gcc command lines) that setuptools logs on the root logger during a JIT build."""
+    root = logging.getLogger()
+    keep = logging.Filter()
+    keep.filter = lambda record: record.levelno >= logging.WARNING
+    root.addFilter(keep)
+    try:
+        yield
+    finally:
+        root.removeFilter(keep)
+
+
+#: keyword names of the JIT and form-compiler options of fem.form / fem.Expression
+JIT_KW, FFCX_KW = ("jit_params", "form_compiler_params") if LEGACY else ("jit_options", "form_compiler_options")
+
+
 def compile_form(ufl_form, jit_options=None, form_options=None):
     """dolfinx.fem.form with version-independent option names; returns (form, seconds)."""
     t0 = time.perf_counter()
-    kwargs = {}
-    if LEGACY:
-        kwargs = {"jit_params": dict(jit_options or {}), "form_compiler_params": dict(form_options or {})}
-    else:
-        kwargs = {"jit_options": dict(jit_options or {}), "form_compiler_options": dict(form_options or {})}
-    form = fem.form(ufl_form, **kwargs)
+    with quiet_build():
+        form = fem.form(ufl_form, **{JIT_KW: dict(jit_options or {}), FFCX_KW: dict(form_options or {})})
     return form, time.perf_counter() - t0
 
 
@@ -181,18 +198,8 @@ def eval_expression(expr, mesh, cells):
 
 def expression_at(ufl_expr, points, jit_options=None):
     """A compiled expression at given reference points (npts, 2)."""
-    if LEGACY:
-        return fem.Expression(ufl_expr, points, jit_params=dict(jit_options or {}))
-    return fem.Expression(ufl_expr, points, jit_options=dict(jit_options or {}))
-
-
-def petsc_vec(u):
-    """The PETSc vector behind a Function (shares memory)."""
-    return u.vector if LEGACY else u.x.petsc_vec
-
-
-def scatter_forward(u):
-    u.x.scatter_forward()
+    with quiet_build():
+        return fem.Expression(ufl_expr, np.asarray(points, dtype=np.float64), **{JIT_KW: dict(jit_options or {})})
 
 
 # --------------------------------------------------------------------------- output

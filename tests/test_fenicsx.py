@@ -182,14 +182,45 @@ def test_static_scene_matches_direct(case, form):
     assert rf["timing"]["jit"] >= 0.0 and {"total", "assembly", "linear_solve"} <= rf["timing"].keys()
 
 
-def test_patch_electrode_scene_matches_direct():
-    """A patch electrode (one voltage over several elements) next to per-element electrodes."""
-    scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4}))
+def test_patch_electrode_and_off_node_load_match_direct():
+    """A patch electrode (one voltage over several elements) next to per-element electrodes; a point load
+    and an output point inside an element (the load distributed by the shape functions)."""
+    inside = [0.27, 0.13]
+    scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4},
+                                    loads={"point": [{"at": inside, "force": [0.0, 1.0, -5.0]}]},
+                                    outputs={"points": [{"name": "corner", "at": [0.3, 0.2]}, {"name": "in", "at": inside}]}))
+    assert not np.any(np.all(np.isclose(build_model(scene).mesh.nodes, inside), axis=1))
     rd, _ = run_direct(scene, progress=False)
     rf, ok = run_fenicsx(scene, progress=False)
     assert ok
     assert rd["sensor_voltages"]["p2/bottom/0"]["electrode"] == "patch"
     assert_same_solution(rd, rf)
+
+
+def test_graded_gmsh_mesh_matches_direct():
+    """A graded gmsh mesh (cells of different sizes side by side): the slope scaling per cell matters."""
+    pytest.importorskip("gmsh")
+    data = piezo_plate()
+    data["mesh"] = {"mesher": "gmsh", "size": 0.06, "grading": [0.4, 2.0]}
+    scene = parse_scene(data)
+    mesh = build_model(scene).mesh
+    assert mesh.l.max() > 1.5 * mesh.l.min() and mesh.w.max() > 1.5 * mesh.w.min()
+    rd, _ = run_direct(scene, progress=False)
+    rf, ok = run_fenicsx(scene, progress=False)
+    assert ok
+    assert_same_solution(rd, rf)
+
+
+def test_one_compiled_form_serves_every_scene(tmp_path):
+    """Scenes with other meshes, laminates, sensors and loads add no compiled module to a fresh JIT cache."""
+    jit = {"cache_dir": str(tmp_path)}
+    PlateProblem(build_model(coarse("case1", "linear")), jit_options=jit)
+    modules = sorted(p.name for p in tmp_path.glob("*.so"))
+    assert len(modules) >= 2  # residual and tangent (and their elements)
+    for scene in (coarse("case3a", "linear"), coarse("case3c", "linear"), parse_scene(piezo_plate(analysis={"curvature": "linear"}))):
+        problem = PlateProblem(build_model(scene), jit_options=jit)
+        assert sorted(p.name for p in tmp_path.glob("*.so")) == modules
+        assert problem.timing["jit"] < 5.0
 
 
 def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):

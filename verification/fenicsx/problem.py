@@ -52,13 +52,14 @@ def fill_plate_data(data, model, element_of):
               "w_act": model.w_act, "cs": model.cs, "zs": model.zs, "ks": model.ks}
     for name, func in data.functions().items():
         V = func.function_space
-        vals = arrays[name][element_of].reshape(len(element_of), -1)
+        vals = np.asarray(arrays[name])[element_of]
+        vals = vals.reshape(len(vals), int(np.prod(vals.shape[1:])))
         bs = V.dofmap.index_map_bs
         block = np.zeros((len(element_of), bs))
         block[:, : vals.shape[1]] = vals  # sensor slots beyond S stay zero (no sensor)
         dofs = np.array([V.dofmap.cell_dofs(c)[0] for c in range(len(element_of))], dtype=np.int64)
         func.x.array[(bs * dofs[:, None] + np.arange(bs)).ravel()] = block.ravel()
-        fc.scatter_forward(func)
+        func.x.scatter_forward()
 
 
 def dof_map_entries(V, model, element_of, col_q, nf, slots):
@@ -156,19 +157,21 @@ class PlateProblem:
         self.f.setArray(f_full[lo:hi])
         self.u0 = self.P.createVecRight()
         self.u0.setArray(np.concatenate([model.q0[col_q >= 0], np.zeros(model.num_phi)])[lo:hi])
+        self.work_fixed = float(model.f_ext[col_q < 0] @ model.q0[col_q < 0])  # F.q of the fixed coordinates
 
     # ------------------------------------------------------------------ state and assembly
     def initial(self):
         """The reference configuration with zero sensor voltages (a new vector)."""
         return self.u0.copy()
 
-    def set_state(self, u, lam):
-        """Load u (unknowns) into the dolfinx function and lam into the Constant."""
+    def set_state(self, u, lam=None):
+        """Load u (unknowns) into the dolfinx function and lam (when given) into the Constant."""
         self.P.mult(u, self._x)
         self._x.axpy(1.0, self.x_fixed)
         self.u.x.array[: self.n_local] = self._x.getArray(readonly=True)
-        fc.scatter_forward(self.u)
-        self.data.lam.value = lam
+        self.u.x.scatter_forward()
+        if lam is not None:
+            self.data.lam.value = lam
 
     def residual(self, u, lam, out):
         """out = dPi/du at (u, lam)."""
@@ -203,7 +206,7 @@ class PlateProblem:
             self._Pi_form = self._compile(self.Pi, "energy")
         self.set_state(u, lam)
         internal = self.comm.allreduce(fem.assemble_scalar(self._Pi_form), op=MPI.SUM)
-        return internal - lam * self.f.dot(u)
+        return internal - lam * (self.f.dot(u) + self.work_fixed)
 
     # ------------------------------------------------------------------ post-processing
     def gather(self, vec):
@@ -216,7 +219,7 @@ class PlateProblem:
 
     def point_displacements(self, u, points):
         """r - X at plate points, each from the first element containing it (as the direct back end)."""
-        self.set_state(u, 0.0)
+        self.set_state(u)
         r = self.u.sub(0).collapse()  # Function.eval does not take mixed functions
         out = np.zeros((len(points), 3))
         for k, at in enumerate(points):

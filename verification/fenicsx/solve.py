@@ -142,6 +142,8 @@ class NewtonSolver:
             self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
         if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or self._at_roundoff(snes.getSolution()):
             return REASON.CONVERGED_FNORM_RELATIVE
+        if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
+            return REASON.CONVERGED_FNORM_ABS
         return REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
 
     # ------------------------------------------------------------------ one load step

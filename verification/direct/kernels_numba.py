@@ -96,8 +96,12 @@ def element_kernels(model, qe, phie, lam, tangent=True, act=None, parallel=None)
     energy = np.empty(E)
     f = np.empty((E, 36 + S))
     K = np.empty((E if tangent else 0, 36 + S, 36 + S))
+    # elements of one size in a row: their shape function tables are laid out once (speed only)
+    mesh = model.mesh
+    order = np.lexsort((mesh.w, mesh.l)) if len(getattr(mesh, "l", ())) == E else np.arange(E)
+    order = order.astype(np.int64)
     loop = partial(_parallel, max(1, min(E, 4 * numba.get_num_threads()))) if parallel else _serial
-    loop(FORM_CODE[model.form], bool(tangent), arr(qe, (E, 12, 3)), arr(model.dN), arr(model.W),
+    loop(order, FORM_CODE[model.form], bool(tangent), arr(qe, (E, 12, 3)), arr(model.dN), arr(model.W),
          arr(model.n0, (E, G, 3)), arr(model.A), arr(model.B), arr(model.D), n_e, m_e, arr(model.cs),
          arr(model.zs), arr(model.ks), phie, w_elec, arr(M_VOIGT), energy, f, K)
     return energy, f, (K if tangent else None)
@@ -154,12 +158,13 @@ def _padded(G):
 
 @_jit()
 def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-             Hp, dNa, dNt, U):
-    """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays are overwritten."""
+             Hp, dNa, dNt, U, Pv, built):
+    """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays are overwritten
+    (dNt and dNa are kept while the element they were made for, built[0] and built[1], has the same dN)."""
     G = W.shape[1]
     S = cs.shape[1]
-    gv, C6, J6, CJ, H, Kqp = np.empty((5, 3)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((15, 15)), np.empty((36, max(S, 1)))
-    jn, ds, dT, X, dps, Cs = np.empty((3, 6)), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(15), np.empty(15)
+    gv, C6, J6, CJ, H = np.empty((5, 3)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((15, 15))
+    jn, ds, dT, X, dps = np.empty((3, 6)), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(15)
     kap, eps, zeta, nn, res = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(6)
     n = _padded(G)
     p = 3.0 if form == 0 else 1.0
@@ -170,18 +175,36 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
             C6[3 + r, c] = -B[e, c, r]
             C6[3 + r, 3 + c] = D[e, r, c]
     fe = f[e]
-    fe[:] = 0.0
-    if tangent:
-        Kqp[:] = 0.0
-        # shape function derivatives as vectors over (q, g): dNt[b, q G + g] = dN_(g q b), and
-        # dNa[a, p, q G + g] = dN_(g p a) for every q
+    # shape function derivatives as vectors over (p, g): dNt[a, p G + g] = dN_(g p a), and for the
+    # tangent dNa[a, p, q G + g] = dN_(g p a) for every q; kept while dN is that of element built[.]
+    same = built[0] >= 0
+    if same:
+        e0 = built[0]
+        for gp in range(G):
+            for pp in range(5):
+                for a in range(12):
+                    if dN[e, gp, pp, a] != dN[e0, gp, pp, a]:
+                        same = False
+                        break
+                if not same:
+                    break
+            if not same:
+                break
+    if not same:
+        built[0], built[1] = e, -1
         for a in range(12):
             for pp in range(5):
                 for gp in range(G):
-                    d = dN[e, gp, pp, a]
-                    dNt[a * n + pp * G + gp] = d
-                    for q in range(5):
-                        dNa[(5 * a + pp) * n + q * G + gp] = d
+                    dNt[a * n + pp * G + gp] = dN[e, gp, pp, a]
+    if tangent and built[1] != built[0]:
+        built[1] = built[0]
+        for a in range(12):
+            for pp in range(5):
+                for q in range(5):
+                    for gp in range(G):
+                        dNa[(5 * a + pp) * n + q * G + gp] = dNt[a * n + pp * G + gp]
+    for j in range(S):
+        fe[36 + j] = 0.0
     en = 0.0
     area = 0.0
     for gp in range(G):
@@ -250,7 +273,7 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
             res[3 + r] = dk - be + m_e[e, r]
             val += 0.5 * eps[r] * ae - eps[r] * bk + 0.5 * kap[r] * dk - eps[r] * n_e[e, r] + kap[r] * m_e[e, r]
         en += w * val
-        # force: f_(a i) += w sum_p dN_pa dpsi_(p i), dpsi = J^T res
+        # force f_(a i) = sum_(p g) dN_(g p a) w dpsi_(p i) (after the loop), dpsi = J^T res: Pv[i, p G + g]
         for c in range(6):
             acc = 0.0
             for r in range(6):
@@ -259,12 +282,9 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
         for k in range(3):
             for j in range(3):
                 dps[6 + 3 * k + j] = w * res[3 + k] * zeta[k] * nn[j]
-        for a in range(12):
+        for pp in range(5):
             for i in range(3):
-                acc = 0.0
-                for pp in range(5):
-                    acc += dN[e, gp, pp, a] * dps[3 * pp + i]
-                fe[3 * a + i] += acc
+                Pv[i * n + pp * G + gp] = dps[3 * pp + i]
         meps = mv[0] * eps[0] + mv[1] * eps[1] + mv[2] * eps[2]
         mkap = mv[0] * kap[0] + mv[1] * kap[1] + mv[2] * kap[2]
         for j in range(S):
@@ -350,22 +370,20 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
                     o = ((3 * i + j) * 5 + pp) * n + gp
                     for q in range(5):
                         Hp[o + q * G] = H[3 * pp + i, 3 * q + j]
-        # sensors: d2psi/dg dphi_j = -cs_j m.(J_eps - z_j J_kappa)
+        # sensors: d2psi/dg dphi_j = -cs_j m.(J_eps - z_j J_kappa), as Pv[3 + 3 j + i, p G + g]
         for j in range(S):
             cw = -cs[e, j] * w
             z = zs[e, j]
+            o = (3 + 3 * j) * n + gp
             for c in range(6):
-                Cs[c] = cw * ((mv[0] * J6[0, c] + mv[1] * J6[1, c] + mv[2] * J6[2, c])
-                              - z * (mv[0] * J6[3, c] + mv[1] * J6[4, c] + mv[2] * J6[5, c]))
+                Pv[o + (c % 3) * n + (c // 3) * G] = cw * ((mv[0] * J6[0, c] + mv[1] * J6[1, c] + mv[2] * J6[2, c])
+                                                           - z * (mv[0] * J6[3, c] + mv[1] * J6[4, c] + mv[2] * J6[5, c]))
             for k in range(3):
                 for i in range(3):
-                    Cs[6 + 3 * k + i] = -cw * z * mv[k] * zeta[k] * nn[i]
-            for a in range(12):
-                for i in range(3):
-                    acc = 0.0
-                    for pp in range(5):
-                        acc += dN[e, gp, pp, a] * Cs[3 * pp + i]
-                    Kqp[3 * a + i, j] += acc
+                    Pv[o + i * n + (2 + k) * G] = -cw * z * mv[k] * zeta[k] * nn[i]
+    for a in range(12):
+        for i in range(3):
+            fe[3 * a + i] = _dot(dNt, a * n, Pv, i * n, n)
     energy[e] = en + w_elec[e] * area
     if not tangent:
         return
@@ -384,29 +402,34 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
                     if b > a:
                         Ke[3 * b + j, 3 * a + i] = v
     for j in range(S):
-        for r in range(36):
-            Ke[r, 36 + j] = Kqp[r, j]
-            Ke[36 + j, r] = Kqp[r, j]
+        for a in range(12):
+            for i in range(3):
+                v = _dot(dNt, a * n, Pv, (3 + 3 * j + i) * n, n)
+                Ke[3 * a + i, 36 + j] = v
+                Ke[36 + j, 3 * a + i] = v
         for k in range(S):
             Ke[36 + j, 36 + k] = 0.0
         Ke[36 + j, 36 + j] = -ks[e, j] * area
 
 
 @_jit()
-def _serial(form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
+def _serial(order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
     n = _padded(W.shape[1])
-    Hp, dNa, dNt, U = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n)
-    for e in range(qe.shape[0]):
+    Hp, dNa, dNt, U, Pv = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * cs.shape[1]) * n)
+    built = -np.ones(2, dtype=np.int64)
+    for e in order:
         _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-                 Hp, dNa, dNt, U)
+                 Hp, dNa, dNt, U, Pv, built)
 
 
 @_jit(parallel=True)
-def _parallel(chunks, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
+def _parallel(chunks, order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
+              energy, f, K):
     E = qe.shape[0]
     for c in numba.prange(chunks):
         n = _padded(W.shape[1])
-        Hp, dNa, dNt, U = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n)
-        for e in range(c * E // chunks, (c + 1) * E // chunks):
-            _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-                     Hp, dNa, dNt, U)
+        Hp, dNa, dNt, U, Pv = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * cs.shape[1]) * n)
+        built = -np.ones(2, dtype=np.int64)
+        for k in range(c * E // chunks, (c + 1) * E // chunks):
+            _element(order[k], form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
+                     energy, f, K, Hp, dNa, dNt, U, Pv, built)

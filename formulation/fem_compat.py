@@ -3,6 +3,17 @@
 Debian 12 ships dolfinx 0.5.2 / basix 0.5.1 / ufl 2022.2 ("legacy" below), Debian 13 ships
 dolfinx 0.9.0 / basix 0.9.0 / ufl 2024.2 (see shared/notes/dolfinx-versions.md).  Nothing outside
 this module branches on a version: it asks for elements, spaces, meshes, forms and writers here.
+
+    elements   custom_element, blocked_element, standard_element, mixed_element, basix_element
+    spaces     function_space, cell_dofs
+    meshes     create_quad_mesh (+ the FFCx 0.5 coordinate-variant fix), geometry_dofmap,
+               original_cell_index, num_owned_cells
+    forms      compile_form, expression_at, eval_expression, interpolation_points (option names
+               jit_params / jit_options, form_compiler_params / form_compiler_options)
+    basix      quadrature, tabulate_legendre; the basix 0.5.1 custom-element signature patch
+    output     write_fields (XDMFFile always, VTXWriter where ADIOS2 exists), has_vtx
+Function values are read and written through ``u.x.array`` (the same in both), PETSc vectors and
+matrices through petsc4py directly, so they need no shim.
 """
 
 from __future__ import annotations

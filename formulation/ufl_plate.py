@@ -13,7 +13,8 @@ which is exact on graded meshes too, where shared reference-scaled slopes would 
 mapping P lives in verification/fenicsx; here the cell is just the Adini element.  Why one
 discontinuous element and not value / d/dxi / d/deta sub-elements: FFCx generates code per
 (argument component, derivative) pair, and the split element's tangent of the exact curvature
-became 4.3 MB of C that gcc -O2 had not compiled after 14 CPU minutes; this one compiles in ~30 s.
+became 4.3 MB of C that gcc -O2 had not compiled after 14 CPU minutes; this one is 0.7 MB and
+compiles in 15-30 s (verification/fenicsx_compare.py measures it).
 
 A DG0 field with one value per sensor slot holds the sensor voltages (one per element electrode;
 P ties a patch electrode's cells to one unknown).
@@ -115,6 +116,7 @@ def plate_data(mesh, slots):
 # --------------------------------------------------------------------------- kinematics
 def position(u):
     """Position field r (R^3) and the sensor voltages phi (slots) from the mixed unknown."""
+    # u = (r, phi): r = sum_a S_a q_a on each cell (Adini), phi_j constant per cell
     r, phi = ufl.split(u)
     return r, phi
 
@@ -179,6 +181,7 @@ def internal_potential(u, data, form, n, slots):
     n0 = ufl.as_vector([0.0, 0.0, 1.0])  # undeformed normal of the flat plate
     eps, kap = epsilon_m(r), kappa(r, form, n0)
     n_e, m_e = piezo_resultants(data, phi, slots)
+    # Pi_int = int [ psi(eps_m, kappa) + lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2 ] dA   (n x n Gauss points)
     integrand = psi(eps, kap, data.A, data.B, data.D, n_e, m_e) + electric_energy(data, phi, slots)
     return integrand * gauss_measure(u.function_space.mesh, n)
 
@@ -186,6 +189,8 @@ def internal_potential(u, data, form, n, slots):
 def residual_and_tangent(Pi, u):
     """R = dPi/du (UFL Gateaux derivative) and K = dR/du."""
     V = u.function_space
+    # R(v) = d/ds Pi(u + s v) at s = 0
     R = ufl.derivative(Pi, u, ufl.TestFunction(V))
+    # K(du, v) = d/ds R(u + s du; v) at s = 0
     K = ufl.derivative(R, u, ufl.TrialFunction(V))
     return R, K

@@ -237,13 +237,13 @@ def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):
     assert_same_solution(rd, rf)
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["solver"]["converged"] is False and all(math.isfinite(v) for v in saved["steps"][-1]["points"][0]["displacement"])
-    assert (tmp_path / "plate.xdmf").exists()
+    assert (tmp_path / "plate.xdmf").exists() and (tmp_path / "plate.bp").exists() == fc.has_vtx()
 
 
 def test_petsc_options_reach_snes():
     """snes_max_it = 1 overrides the scene's limit: the solve fails; GMRES + LU still gives the answer."""
     scene = coarse("case3a")
-    _, ok = run_fenicsx(scene, progress=False, petsc_options={"snes_max_it": 1, "ancf_dummy": 1})
+    _, ok = run_fenicsx(scene, progress=False, petsc_options={"snes_max_it": 1})
     assert not ok
     rd, _ = run_direct(scene, progress=False)
     rf, ok = run_fenicsx(scene, progress=False, petsc_options=parse_petsc_options("-ksp_type gmres -pc_type lu"))

@@ -105,6 +105,8 @@ class PlateProblem:
     """One scene's discrete problem in dolfinx, in the direct back end's unknown numbering."""
 
     def __init__(self, model, comm=None, reduced=True, jit_options=None):
+        if not np.allclose(model.n0, [0.0, 0.0, 1.0]):
+            raise ValueError("fenicsx: the UFL linear curvature uses n0 = e_z (a flat reference plate)")
         self.model = model
         self.comm = comm or MPI.COMM_WORLD
         self.jit_options = dict(jit_options or {})

@@ -141,6 +141,22 @@ def _fmadd(out, oo, x, xo, y, yo, n):
 
 
 @_jit(fastmath=_FAST)
+def _scale(out, oo, a, x, xo, n):
+    """out[oo:oo+n] = a x[xo:xo+n]."""
+    oo, xo = _u64(oo), _u64(xo)
+    for k in range(_u64(n)):
+        out[oo + k] = a * x[xo + k]
+
+
+@_jit(fastmath=_FAST)
+def _axpy(out, oo, a, x, xo, n):
+    """out[oo:oo+n] += a x[xo:xo+n]."""
+    oo, xo = _u64(oo), _u64(xo)
+    for k in range(_u64(n)):
+        out[oo + k] += a * x[xo + k]
+
+
+@_jit(fastmath=_FAST)
 def _dot(x, xo, y, yo, n):
     """x[xo:xo+n] . y[yo:yo+n]."""
     xo, yo = _u64(xo), _u64(yo)
@@ -158,7 +174,7 @@ def _padded(G):
 
 @_jit()
 def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-             Hp, dNa, dNt, U, Pv, built):
+             Hp, dNa, dNt, U, Pv, Gv, built):
     """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays are overwritten
     (dNt and dNa are kept while the element they were made for, built[0] and built[1], has the same dN)."""
     G = W.shape[1]
@@ -205,18 +221,19 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
                         dNa[(5 * a + pp) * n + q * G + gp] = dNt[a * n + pp * G + gp]
     for j in range(S):
         fe[36 + j] = 0.0
+    # local state g = dN qe of all points: Gv[i, p G + g] = g_(p i) at point g
+    for i in range(3):
+        _scale(Gv, i * n, qe[e, 0, i], dNt, 0, n)
+        for a in range(1, 12):
+            _axpy(Gv, i * n, qe[e, a, i], dNt, a * n, n)
     en = 0.0
     area = 0.0
     for gp in range(G):
         w = W[e, gp]
         area += w
-        # local state g = dN qe
         for k in range(5):
             for i in range(3):
-                acc = 0.0
-                for a in range(12):
-                    acc += dN[e, gp, k, a] * qe[e, a, i]
-                gv[k, i] = acc
+                gv[k, i] = Gv[i * n + k * G + gp]
         rx0, rx1, rx2 = gv[0, 0], gv[0, 1], gv[0, 2]
         ry0, ry1, ry2 = gv[1, 0], gv[1, 1], gv[1, 2]
         eps[0] = 0.5 * ((rx0 * rx0 + rx1 * rx1 + rx2 * rx2) - 1.0)
@@ -416,10 +433,11 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
 def _serial(order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
     n = _padded(W.shape[1])
     Hp, dNa, dNt, U, Pv = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * cs.shape[1]) * n)
+    Gv = np.zeros(3 * n)
     built = -np.ones(2, dtype=np.int64)
     for e in order:
         _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-                 Hp, dNa, dNt, U, Pv, built)
+                 Hp, dNa, dNt, U, Pv, Gv, built)
 
 
 @_jit(parallel=True)
@@ -429,7 +447,8 @@ def _parallel(chunks, order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs
     for c in numba.prange(chunks):
         n = _padded(W.shape[1])
         Hp, dNa, dNt, U, Pv = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * cs.shape[1]) * n)
+        Gv = np.zeros(3 * n)
         built = -np.ones(2, dtype=np.int64)
         for k in range(c * E // chunks, (c + 1) * E // chunks):
             _element(order[k], form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
-                     energy, f, K, Hp, dNa, dNt, U, Pv, built)
+                     energy, f, K, Hp, dNa, dNt, U, Pv, Gv, built)

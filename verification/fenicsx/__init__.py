@@ -5,3 +5,7 @@ problem.py  compiled forms (formulation.ufl_plate), per-element data, the DOF ma
 solve.py    PETSc SNES Newton with load stepping, cut-back and regrowth (as verification.direct.static)
 run.py      run_fenicsx: scene -> result dict (same shape as the direct back end) and field files
 """
+
+from verification.fenicsx.run import run_fenicsx
+
+__all__ = ["run_fenicsx"]

@@ -7,7 +7,7 @@ from scene_data import piezo_plate
 from formulation.scene import parse_scene
 from meshes.structured import grid_mesh
 from verification.direct import kernels_numba
-from verification.direct.model import System, build_model, element_kernels
+from verification.direct.model import System, build_model, element_kernels, strain_energy
 
 pytest.importorskip("numba")
 
@@ -113,3 +113,14 @@ def test_newton_residual_agrees_on_the_assembled_system(scene):
     assert abs(e1 - e0) <= TOL * abs(e0)
     assert np.abs(R1 - R0).max() <= TOL * np.abs(R0).max()
     assert abs(K1 - K0).max() <= TOL * abs(K0).max()
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_strain_energy(scene, graded_mesh, form):
+    model = build_model(scene, mesh=graded_mesh, form=form)
+    qe, _ = random_state(model, 6)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ANCF_KERNEL", "numpy")
+        ref = strain_energy(model, qe)
+    new = kernels_numba.strain_energy(model, qe)
+    assert np.abs(new - ref).max() < TOL * np.abs(ref).max()

@@ -1,8 +1,8 @@
 """Compiled element kernels (Numba) of the direct back end: the same energy, force and tangent as
 the NumPy reference :func:`verification.direct.model.element_kernels`, about 10x faster.
 
-Selection: :func:`verification.direct.model.element_kernels` dispatches here when Numba is
-importable.  The environment variable ``ANCF_KERNEL`` chooses explicitly (read at every call):
+Selection: :func:`verification.direct.model.element_kernels` (and ``strain_energy``) dispatch
+here when Numba is importable.  The environment variable ``ANCF_KERNEL`` chooses explicitly (read at every call):
 
     ANCF_KERNEL=numpy           the NumPy reference (readable, vectorised over elements and points)
     ANCF_KERNEL=numba           this module, one thread (the default when Numba is importable)
@@ -73,26 +73,39 @@ def enabled():
     return choice() != "numpy"
 
 
+def _arr(a, shape=None):
+    a = np.asarray(a, dtype=np.float64)
+    return np.ascontiguousarray(a if shape is None else np.broadcast_to(a, shape))
+
+
 def element_kernels(model, qe, phie, lam, tangent=True, act=None, parallel=None):
     """Same contract as :func:`verification.direct.model.element_kernels`, compiled.
 
     Returns (energy (E,), f (E, 36 + S), K (E, 36 + S, 36 + S) or None).
     """
+    n_act, m_act, w_act = act if act is not None else (lam * model.n_act, lam * model.m_act, lam**2 * model.w_act)
+    E = model.W.shape[0]
+    S = model.cs.shape[1]
+    phie = _arr(phie, (E, S))
+    cphi = model.cs * phie
+    n_e = n_act + np.sum(cphi, 1)[:, None] * M_VOIGT
+    m_e = m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT
+    w_elec = w_act - 0.5 * np.sum(model.ks * phie**2, 1)
+    return _run(model, qe, phie, n_e, m_e, w_elec, model.cs, model.zs, model.ks, tangent, parallel)
+
+
+def strain_energy(model, qe, parallel=None):
+    """Same as :func:`verification.direct.model.strain_energy`, compiled: (E,)."""
+    E = model.W.shape[0]
+    zero, none = np.zeros((E, 3)), np.zeros((E, 0))
+    return _run(model, qe, none, zero, zero, np.zeros(E), none, none, none, False, parallel)[0]
+
+
+def _run(model, qe, phie, n_e, m_e, w_elec, cs, zs, ks, tangent, parallel):
     if parallel is None:
         parallel = choice() == "numba-parallel"
-    n_act, m_act, w_act = act if act is not None else (lam * model.n_act, lam * model.m_act, lam**2 * model.w_act)
     E, G = model.W.shape
-    S = model.cs.shape[1]
-
-    def arr(a, shape=None):
-        a = np.asarray(a, dtype=np.float64)
-        return np.ascontiguousarray(a if shape is None else np.broadcast_to(a, shape))
-
-    phie = arr(phie, (E, S))
-    cphi = model.cs * phie
-    n_e = arr(n_act + np.sum(cphi, 1)[:, None] * M_VOIGT, (E, 3))
-    m_e = arr(m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT, (E, 3))
-    w_elec = arr(w_act - 0.5 * np.sum(model.ks * phie**2, 1), (E,))
+    S = cs.shape[1]
     energy = np.empty(E)
     f = np.empty((E, 36 + S))
     K = np.empty((E if tangent else 0, 36 + S, 36 + S))
@@ -101,9 +114,10 @@ def element_kernels(model, qe, phie, lam, tangent=True, act=None, parallel=None)
     order = np.lexsort((mesh.w, mesh.l)) if len(getattr(mesh, "l", ())) == E else np.arange(E)
     order = order.astype(np.int64)
     loop = partial(_parallel, max(1, min(E, 4 * numba.get_num_threads()))) if parallel else _serial
-    loop(order, FORM_CODE[model.form], bool(tangent), arr(qe, (E, 12, 3)), arr(model.dN), arr(model.W),
-         arr(model.n0, (E, G, 3)), arr(model.A), arr(model.B), arr(model.D), n_e, m_e, arr(model.cs),
-         arr(model.zs), arr(model.ks), phie, w_elec, arr(M_VOIGT), energy, f, K)
+    loop(order, FORM_CODE[model.form], bool(tangent), _arr(qe, (E, 12, 3)), _arr(model.dN), _arr(model.W),
+         _arr(model.n0, (E, G, 3)), _arr(model.A), _arr(model.B), _arr(model.D), _arr(n_e, (E, 3)),
+         _arr(m_e, (E, 3)), _arr(cs), _arr(zs), _arr(ks), _arr(phie, (E, S)), _arr(w_elec, (E,)), _arr(M_VOIGT),
+         energy, f, K)
     return energy, f, (K if tangent else None)
 
 

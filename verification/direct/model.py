@@ -171,6 +171,8 @@ def element_mass(model):
 
 def strain_energy(model, qe):
     """Elastic energy per element, int 1/2 eps.A eps - eps.B kappa + 1/2 kappa.D kappa dA: (E,)."""
+    if kernels_numba.enabled():
+        return kernels_numba.strain_energy(model, qe)
     g = local_state(model, qe)
     eps = epsilon_m(g)[0]
     kap = kappa(g, model.form, model.n0)[0]

@@ -35,7 +35,7 @@ def elastica_tip(alpha):
         return 1.0, 0.0, 0.0
     # the root moment m0 = theta'(0) = alpha * x_tip lies in (0, alpha]; at large alpha the shooting
     # function has further roots (looped shapes), so bracket the physical one, theta < pi/2 on [0, 1]
-    grid = np.linspace(1e-9, alpha, 401)
+    grid = np.linspace(1e-9, alpha, 81)
     vals = [_shoot(alpha, m)[1] for m in grid]
     for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True):
         if fa * fb <= 0:

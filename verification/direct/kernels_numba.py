@@ -170,6 +170,16 @@ def _axpy(out, oo, a, x, xo, n):
         out[oo + k] += a * x[xo + k]
 
 
+@_jit()
+def _differ(x, xo, y, yo, n):
+    """Whether x[xo:xo+n] and y[yo:yo+n] differ anywhere."""
+    xo, yo = _u64(xo), _u64(yo)
+    count = 0
+    for k in range(_u64(n)):
+        count += x[xo + k] != y[yo + k]
+    return count > 0
+
+
 @_jit(fastmath=_FAST)
 def _dot(x, xo, y, yo, n):
     """x[xo:xo+n] . y[yo:yo+n]."""
@@ -188,7 +198,7 @@ def _padded(G):
 
 @_jit()
 def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-             Hp, dNa, dNt, U, Pv, Gv, built):
+             Hp, dNa, dNt, U, Pv, Gv, built, dNf):
     """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays are overwritten
     (dNt and dNa are kept while the element they were made for, built[0] and built[1], has the same dN)."""
     G = W.shape[1]
@@ -207,20 +217,8 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
     fe = f[e]
     # shape function derivatives as vectors over (p, g): dNt[a, p G + g] = dN_(g p a), and for the
     # tangent dNa[a, p, q G + g] = dN_(g p a) for every q; kept while dN is that of element built[.]
-    same = built[0] >= 0
-    if same:
-        e0 = built[0]
-        for gp in range(G):
-            for pp in range(5):
-                for a in range(12):
-                    if dN[e, gp, pp, a] != dN[e0, gp, pp, a]:
-                        same = False
-                        break
-                if not same:
-                    break
-            if not same:
-                break
-    if not same:
+    m = 60 * G
+    if built[0] < 0 or _differ(dNf, e * m, dNf, built[0] * m, m):
         built[0], built[1] = e, -1
         for a in range(12):
             for pp in range(5):
@@ -451,7 +449,7 @@ def _serial(order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, 
     built = -np.ones(2, dtype=np.int64)
     for e in order:
         _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-                 Hp, dNa, dNt, U, Pv, Gv, built)
+                 Hp, dNa, dNt, U, Pv, Gv, built, dN.reshape(dN.size))
 
 
 @_jit(parallel=True)
@@ -465,4 +463,4 @@ def _parallel(chunks, order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs
         built = -np.ones(2, dtype=np.int64)
         for k in range(c * E // chunks, (c + 1) * E // chunks):
             _element(order[k], form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
-                     energy, f, K, Hp, dNa, dNt, U, Pv, Gv, built)
+                     energy, f, K, Hp, dNa, dNt, U, Pv, Gv, built, dN.reshape(dN.size))

@@ -280,3 +280,59 @@ def load_case1():
     from verification import case1
 
     return load_scene(case1.SCENE)
+
+
+def _fenicsx(scene):
+    from verification.fenicsx import run_fenicsx
+
+    t0 = time.perf_counter()
+    result, ok = run_fenicsx(scene, progress=False)
+    if not ok:
+        raise RuntimeError(result["solver"]["message"])
+    return result, time.perf_counter() - t0
+
+
+def agreement_checks(cases):
+    """Output-point displacements and sensor voltages of the two back ends on the same mesh and rule."""
+    out = []
+    for name, scene in cases:
+        ref, wall_d = _run(scene)
+        got, wall_f = _fenicsx(scene)
+        for p_ref, p_got in zip(ref["steps"][-1]["points"], got["steps"][-1]["points"], strict=True):
+            a, b = np.array(p_got["displacement"]), np.array(p_ref["displacement"])
+            err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)
+            out.append(Check(name, f"u at {p_ref['name']}: max|u_fenicsx - u_direct| / max|u_direct|", err, 0.0,
+                             "direct back end, same mesh and Gauss rule", 1e-8, backend="fenicsx", absolute=True, wall=wall_f,
+                             extra={"direct_wall": wall_d}))
+        for layer, sv in ref["sensor_voltages"].items():
+            a, b = np.array(got["sensor_voltages"][layer]["voltages"]), np.array(sv["voltages"])
+            err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)
+            out.append(Check(name, f"sensor voltages {layer}: max rel. difference", err, 0.0, "direct back end", 1e-8,
+                             backend="fenicsx", absolute=True))
+    return out
+
+
+def _scene_file(case, **over):
+    from pathlib import Path
+
+    from formulation.scene import load_scene
+
+    return load_scene(Path(__file__).parent / "scenes" / f"{case}.toml", over or None)
+
+
+@check(quick=True)
+def backends_agree_quick():
+    return agreement_checks([
+        ("paper case 1, 8 el.", _scene_file("case1", mesh={"nx": 8}, analysis={"load_steps": 5})),
+        ("paper case 3a (6 x 4), 400 V", _scene_file("case3a")),
+        ("paper case 3c, 8 x 4, 500 V", _scene_file("case3c", mesh={"nx": 12, "ny": 4}, analysis={"load_steps": 4})),
+    ])
+
+
+@check()
+def backends_agree_full():
+    cases = [("paper case 1, 48 el.", _scene_file("case1")), ("paper case 2 (6 x 4), 100 N", _scene_file("case2")),
+             ("paper case 3b, 24 x 12, 1000 V", _scene_file("case3b")), ("paper case 3c, 24 x 12, 500 V", _scene_file("case3c"))]
+    for form in ("simplified", "linear"):
+        cases.append((f"paper case 3a, {form} curvature", _scene_file("case3a", analysis={"curvature": form})))
+    return agreement_checks(cases)

@@ -74,6 +74,10 @@ def enabled():
 
 
 def _arr(a, shape=None):
+    """a as a C-contiguous float64 array (of the given shape, broadcasting); no copy when it is one."""
+    if (type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous
+            and (shape is None or a.shape == shape)):
+        return a
     a = np.asarray(a, dtype=np.float64)
     return np.ascontiguousarray(a if shape is None else np.broadcast_to(a, shape))
 

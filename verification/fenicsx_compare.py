@@ -40,7 +40,7 @@ def agreement(rd, rf):
                for sd, sf in zip(rd["steps"], rf["steps"], strict=True)
                for pd, pf in zip(sd["points"], sf["points"], strict=True))
     volt = max((np.abs(np.subtract(rf["sensor_voltages"][k]["voltages"], v["voltages"])).max() / np.abs(v["voltages"]).max()
-                for k, v in rd["sensor_voltages"].items()), default=0.0)
+                for k, v in rd["sensor_voltages"].items()), default=None)
     return disp, volt
 
 
@@ -74,9 +74,10 @@ def main(argv=None):
             same = rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"]
             print(f"  {name:7s} {form:10s} {rd['mesh']['elements']:8d} {len(rf['steps']):5d} "
                   f"{sum(rf['solver']['newton_iterations']):6d}{'' if same else '*'} {rd['timing']['total']:8.2f} "
-                  f"{rf['timing']['total']:8.2f} {rf['timing']['setup']:9.2f} {du:14.2e} {dv:9.2e}"
+                  f"{rf['timing']['total']:8.2f} {rf['timing']['setup']:9.2f} {du:14.2e} "
+                  + (f"{dv:9.2e}" if dv is not None else f"{'-':>9s}")
                   + ("" if okd and okf else "  (a solve failed)"))
-    print("  (* = Newton iteration counts differ between the back ends)")
+    print("  (* = Newton iteration counts differ between the back ends; V: - = no sensors in the scene)")
 
 
 if __name__ == "__main__":

@@ -194,3 +194,15 @@ def residual_and_tangent(Pi, u):
     # K(du, v) = d/ds R(u + s du; v) at s = 0
     K = ufl.derivative(R, u, ufl.TrialFunction(V))
     return R, K
+
+
+def mass_form(V, rho_A, n):
+    """M(du, v) = int rho_A du_r . v_r dA: the constant ANCF mass (verification.direct.model.element_mass).
+
+    rho_A = sum_k rho_k h_k per cell (DG0), no rotary inertia (paper eq. 19); the sensor voltages
+    have no inertia (their rows are zero).  Same n x n Gauss rule as the potential (exact: Q3 x Q3).
+    """
+    r_du, _ = ufl.split(ufl.TrialFunction(V))
+    r_v, _ = ufl.split(ufl.TestFunction(V))
+    # M(du, v) = int rho_A (sum_a S_a du_a) . (sum_b S_b v_b) dA
+    return rho_A * ufl.dot(r_du, r_v) * gauss_measure(V.mesh, n)

@@ -1,7 +1,8 @@
-"""Run a static scene with the FEniCSx back end and produce the common result dict (and field files)."""
+"""Run a scene (static or dynamic) with the FEniCSx back end and produce the common result dict (and field files)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -72,14 +73,16 @@ def write_fields(out, res):
 
 
 def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
-    """Solve a static scene with dolfinx; write result.json and plate.xdmf to ``out`` when given.
+    """Solve a static scene with dolfinx (a dynamic one: run_fenicsx_dynamic); write result.json and plate.xdmf to ``out``.
 
     Returns (result, ok) like verification.direct.run.run_direct; ok is False when the solve stopped
     early (the result then holds the converged steps).  ``timing.jit`` is the form-compilation time.
     """
-    if scene.analysis.kind != "static":
-        raise SceneError(f"analysis.kind: the fenicsx backend solves static scenes only, got {scene.analysis.kind!r}")
     comm = comm or MPI.COMM_WORLD
+    if scene.analysis.kind == "dynamic":
+        return run_fenicsx_dynamic(scene, out, progress, form, petsc_options, comm, jit_options)
+    if scene.analysis.kind != "static":
+        raise SceneError(f"analysis.kind: the fenicsx backend solves static and dynamic scenes, got {scene.analysis.kind!r}")
     t0 = time.perf_counter()
     model = build_model(scene, form=form)
     problem = PlateProblem(model, comm, jit_options=jit_options)
@@ -94,4 +97,52 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
     result = result_of(scene, res, timing)
     if out is not None and comm.rank == 0:
         write_json(Path(out) / "result.json", result)
+    return result, ok
+
+
+def run_fenicsx_dynamic(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
+    """A dynamic scene (verification.fenicsx.dynamic): result dict with the "history" list, result.json,
+    history.csv and plate.xdmf (a time series) in ``out``.  Returns (result, ok) like run_direct."""
+    from verification.direct.dynamic import DynamicError, Loads
+    from verification.direct.run import history_table
+    from verification.fenicsx.dynamic import DynamicProblem, dynamic_result_of, solve_dynamic, write_dynamic_fields
+    from verification.results import write_csv
+
+    comm = comm or MPI.COMM_WORLD
+    t0 = time.perf_counter()
+    model = build_model(scene, form=form)
+    static = scene.analysis.initial == "static"
+    if static:  # the problem's static data: the loads and voltages at t = 0 (verification.direct.run.initial_static_state)
+        loads = Loads(scene, model)
+        n, m, w = loads.actuators(0.0)
+        model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w)
+    problem = PlateProblem(model, comm, jit_options=jit_options)
+    setup = time.perf_counter() - t0
+    points = [p.at for p in scene.outputs]
+    u0, t_static = None, 0.0
+    if static:
+        settings = dataclasses.replace(scene.analysis, kind="static")
+        try:
+            u0 = solve_static(problem, settings, (), progress, petsc_options).u
+        except FenicsxSolveError as exc:
+            raise DynamicError(f"initial static state: {exc}", None) from None
+        t_static = time.perf_counter() - t0 - setup
+    t1 = time.perf_counter()
+    dyn = DynamicProblem(problem, scene)
+    setup += time.perf_counter() - t1
+    try:
+        res, ok = solve_dynamic(dyn, scene.analysis, points, progress, petsc_options, initial_state=u0), True
+    except DynamicError as exc:
+        res, ok = exc.result, False
+    timing = dict(res.timing, setup=setup, initial_static=t_static, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
+    result = dynamic_result_of(scene, res, timing)
+    if out is not None:
+        out = Path(out)
+        if res.records:
+            write_dynamic_fields(out / "plate.xdmf", res)
+        if comm.rank == 0:
+            if res.records:
+                cols, rows = history_table(result)
+                write_csv(out / "history.csv", cols, rows)
+            write_json(out / "result.json", result)
     return result, ok

@@ -1,16 +1,20 @@
 """Compiled element kernels (Numba) of the direct back end: the same energy, force and tangent as
-the NumPy reference :func:`verification.direct.model.element_kernels`, about 10x faster.
+the NumPy reference :func:`verification.direct.model.element_kernels`, 5-8x faster with the
+tangent (50-80 us per element with 5 x 5 Gauss points on the 2-core reference machine), ~10 us
+per element for energy and force alone.
 
 Selection: :func:`verification.direct.model.element_kernels` (and ``strain_energy``) dispatch
-here when Numba is importable.  The environment variable ``ANCF_KERNEL`` chooses explicitly (read at every call):
+here when Numba is importable.  The environment variable ``ANCF_KERNEL`` chooses explicitly
+(read at every call):
 
     ANCF_KERNEL=numpy           the NumPy reference (readable, vectorised over elements and points)
     ANCF_KERNEL=numba           this module, one thread (the default when Numba is importable)
     ANCF_KERNEL=numba-parallel  this module, elements in a Numba ``prange`` (threads:
                                 NUMBA_NUM_THREADS); only worth it on an otherwise idle machine
 
-The compiled code is cached on disk (``cache=True``, in ``__pycache__``), so the compile (some
-seconds, once per machine, Numba version and edit of this file) is not paid on later runs.
+The compiled code is cached on disk (``cache=True``, in ``__pycache__``), so the compile (8-10 s,
+and as much again for the parallel variant when first used; once per machine, Numba version and
+edit of this file) is not paid on later runs.
 
 What the loops compute, per element and Gauss point (g = (r_x, r_y, r_xx, r_yy, r_xy), 15
 values; the formulas are those of :mod:`verification.direct.kinematics`):
@@ -30,7 +34,9 @@ values; the formulas are those of :mod:`verification.direct.kinematics`):
   K_(a i)(b j) = sum_(q g) U_(a i j)(q g) dN_(g q b) with U_(a i j)(q g) = sum_p dN_(g p a) H_(p i)(q j),
   H of all Gauss points being stored first; both sums run over contiguous vectors of length
   5 G (padded to a multiple of 16) in 1-d helpers that LLVM vectorises; only b >= a is
-  computed (K is symmetric).
+  computed (K is symmetric).  Forces and sensor couplings are such dots too, and the tables of
+  dN are laid out once for a run of elements with the same dN (elements are visited sorted by
+  size).
 
 Sensor voltages (E3 = sign phi / h) add the coupling -cs_j m.(J_eps - z_j J_kappa) and the
 diagonal -(permittivity / h)_j area.  Results equal the NumPy reference to round-off

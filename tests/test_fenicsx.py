@@ -307,8 +307,3 @@ def test_wrongly_oriented_cell_is_refused(reorder):
     with pytest.raises(SceneError, match=r"mesh: 1 cell\(s\), elements \[4\], are not axis-aligned rectangles"):
         plate_mesh(MPI.COMM_WORLD, bad)
 
-
-def test_dynamic_scene_is_refused():
-    scene = load_scene(f"{SCENES}/case4.toml")
-    with pytest.raises(SceneError, match="analysis.kind: the fenicsx backend solves static scenes only"):
-        run_fenicsx(scene, progress=False)

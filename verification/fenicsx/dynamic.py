@@ -136,14 +136,13 @@ class DynamicProblem:
         return self.problem.tangent(u, 1.0, out)
 
     # ------------------------------------------------------------------ helpers on distributed vectors
+    # (x.array is this rank's part; localForm() is for ghosted vectors, in parallel not a view of these)
     def zero_phi(self, x):
-        with x.localForm() as loc:
-            loc.array[self.phi_local] = 0.0
+        x.array[self.phi_local] = 0.0
         return x
 
     def zero_q(self, x):
-        with x.localForm() as loc:
-            loc.array[self.q_local] = 0.0
+        x.array[self.q_local] = 0.0
         return x
 
     def q_norm(self, x):

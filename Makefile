@@ -2,8 +2,12 @@
 PY := .venv/bin/python
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+# one thread per process: MUMPS/OpenBLAS threads oversubscribe the 2 cores (7.7 s -> 1.3 s of
+# linear solves on case 3b with dolfinx 0.9), and MPI ranks are the parallelism
+export OMP_NUM_THREADS := 1
+export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: setup demo test lint bench clean
+.PHONY: setup demo test lint bench verify clean
 setup:
 	@bash tools/setup.sh
 
@@ -11,6 +15,7 @@ demo: setup
 	$(PY) -m verification.case1 --out results/case1
 
 test: setup
+	$(PY) -m verification --quick --out results/verification-quick
 	$(PY) -m pytest -q tests
 
 lint: setup
@@ -18,6 +23,10 @@ lint: setup
 
 bench: setup
 	$(PY) -m verification.bench_case1
+	$(PY) -m verification.bench_kernels
+
+verify: setup
+	$(PY) -m verification --out reports
 
 clean:
 	rm -rf results .pytest_cache

@@ -138,14 +138,15 @@ def elastica_full():
 def _elastica(alphas, nx):
     out = []
     for alpha in alphas:
+        nx_a = nx if alpha <= 10 else 2 * nx  # the larger rotations need a finer mesh for the same tolerance
         x, z, _ = elastica_tip(alpha)
-        res, wall = _run(elastica_scene(alpha, nx))
+        res, wall = _run(elastica_scene(alpha, nx_a))
         d = res["steps"][-1]["points"][0]["displacement"]
         tol = 2e-3 if nx < 32 else 2e-4
-        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx} el.)", "tip deflection w/L", d[2], z,
+        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip deflection w/L", d[2], z,
                          "Euler elastica (Bisshopp-Drucker), shooting in verification.analytic", tol, wall=wall,
                          extra={"newton_iterations": sum(res["solver"]["newton_iterations"])}))
-        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx} el.)", "tip x/L", 1.0 + d[0], x,
+        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip x/L", 1.0 + d[0], x,
                          "Euler elastica (Bisshopp-Drucker)", tol, wall=0.0))
     return out
 

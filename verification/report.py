@@ -95,7 +95,13 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall):
         lines.append(f"| {r['group']} | {r['case']} | {r['backend']} | {'yes' if r['converged'] else 'no'} | {r['steps']} | "
                      f"{r['cutbacks']} | {r['newton']} | {_fmt(r['cond'])} | {_fmt(r['result'])} | "
                      f"{_fmt(r['error'])} | {r['wall']:.2f} | {r['message'][:80]} |")
-    lines += ["", "For the time-step rows the error column is the largest energy drift |E(t) - E(0)| / E(0) of a free",
+    failed = [f"{r['group']}: {r['case']} ({r['backend']}): {r['message'] or 'not converged'}" for r in stab_rows if not r["converged"]]
+    lines += ["", "Stated limits of the suite: span/thickness up to 1e4, tip load P L^2/EI up to 20, base/piezo stiffness",
+              "down to 1e-3, actuator voltage to two full roll-up circles, nu = 0.49, 1 to 128 elements, time steps 1e-5 to 1e-1 s.",
+              ("Where a back end stopped converging: " + "; ".join(failed)) if failed else
+              "Every case converged up to these limits in the back ends run (no stopping point found inside them); the condition",
+              "" if failed else "estimate grows like (L/h)^2 and like 1/(stiffness ratio), Newton iterations grow with the load (more load steps).",
+              "", "For the time-step rows the error column is the largest energy drift |E(t) - E(0)| / E(0) of a free",
               "vibration with rho_inf = 1 (energy conserved by the scheme up to the nonlinearity and Newton tolerance)."]
     out.mkdir(parents=True, exist_ok=True)
     (out / "verification.md").write_text("\n".join(lines) + "\n")

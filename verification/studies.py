@@ -92,9 +92,9 @@ def work_precision(meshes=(4, 8, 16, 32)):
 def observed_orders(rows):
     """log2 of successive error ratios per case (mesh doubling)."""
     out = {}
-    for case in dict.fromkeys(r["case"] for r in rows):
-        errs = [r["error"] for r in rows if r["case"] == case]
-        out[case] = [math.log2(a / b) if b > 0 and a > 0 else float("nan") for a, b in zip(errs[:-1], errs[1:], strict=True)]
+    for case, backend in dict.fromkeys((r["case"], r["backend"]) for r in rows):
+        errs = [r["error"] for r in rows if r["case"] == case and r["backend"] == backend]
+        out[f"{case} ({backend})"] = [math.log2(a / b) if b > 0 and a > 0 else float("nan") for a, b in zip(errs[:-1], errs[1:], strict=True)]
     return out
 
 
@@ -116,7 +116,7 @@ def stability(quick=False):
     """Push each parameter until the solve fails or a stated limit is reached."""
     rows = []
 
-    def record(group, label, scene, reference=None):
+    def record(group, label, scene, reference=None, fenicsx=False):
         res, wall, K, msg = run_direct_study(scene)
         ok = not msg
         d = tip_of(res) if res.states else np.full(3, np.nan)
@@ -124,19 +124,32 @@ def stability(quick=False):
         rows.append(dict(group=group, case=label, backend="direct", converged=ok, steps=len(res.states),
                          cutbacks=res.cutbacks, newton=sum(res.iterations), cond=condition_estimate(K) if K is not None else None,
                          result=float(d[2]) if ok else None, error=err, wall=wall, message=msg))
+        if fenicsx:
+            from verification.fenicsx import run_fenicsx
+
+            t0 = time.perf_counter()
+            result, fok = run_fenicsx(scene, progress=False)
+            sol = result["solver"]
+            df = result["steps"][-1]["points"][0]["displacement"][2] if result["steps"] else None
+            errf = abs(df - reference) / abs(reference) if (reference is not None and fok) else None
+            rows.append(dict(group=group, case=label, backend="fenicsx", converged=fok, steps=sol["load_steps"], cutbacks=sol["cutbacks"],
+                             newton=sum(sol["newton_iterations"]), cond=None, result=df if fok else None, error=errf,
+                             wall=time.perf_counter() - t0, message=sol["message"]))
         return ok
 
     z1 = elastica_tip(1.0)[1]
     for ratio in ((1e2, 1e3) if quick else (1e2, 1e3, 1e4)):
-        record("span / thickness", f"L/h = {ratio:g}, PL^2/EI = 1", strip_scene(thickness=1.0 / ratio), z1)
+        record("span / thickness", f"L/h = {ratio:g}, PL^2/EI = 1", strip_scene(thickness=1.0 / ratio), z1, fenicsx=True)
     for alpha in ((1, 10) if quick else (1, 2, 5, 10, 15, 20)):
-        record("tip load", f"PL^2/EI = {alpha}", strip_scene(alpha=alpha, steps=max(10, 2 * alpha)), elastica_tip(alpha)[1])
+        record("tip load", f"PL^2/EI = {alpha}", strip_scene(alpha=alpha, steps=max(10, 2 * alpha)), elastica_tip(alpha)[1],
+               fenicsx=alpha in (1, 20))
     if not quick:
         for nx in (1, 2, 64, 128):
             record("mesh", f"{nx} elements, PL^2/EI = 1", strip_scene(nx=nx), z1)
         record("Poisson ratio", "nu = 0.49, plate strip 16 x 4, PL^2/EI = 1", strip_scene(nu=0.49, ny=4, width=0.2), None)
         for ratio in (1.0, 1e-1, 1e-2, 1e-3):
-            record("base / piezo stiffness", f"E_base / E_piezo = {ratio:g}, case 3b at 1000 V (12 x 6)", case3b_scene(ratio), None)
+            record("base / piezo stiffness", f"E_base / E_piezo = {ratio:g}, case 3b at 1000 V (12 x 6)", case3b_scene(ratio), None,
+                   fenicsx=ratio == 1e-3)
         _, kap1 = free_curvature(bimorph_scene(1.0, 1))
         for frac in (1.0, 1.5, 2.0):
             volt = 2 * math.pi * frac / (0.5 * kap1[0])

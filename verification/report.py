@@ -63,7 +63,25 @@ def plot_work_precision(rows, path):
     plt.close(fig)
 
 
-def write_report(out, checks, wp_rows, stab_rows, quick, wall):
+def paper_figures(out, log):
+    """The counterparts of the paper's figures (direct back end): PNGs in ``out``, their names returned."""
+    from verification import case1, figures
+
+    out.mkdir(parents=True, exist_ok=True)
+    made = []
+    rows = case1.convergence([1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48])
+    case1.plot(rows, out / "case1.png")
+    (out / "case1.md").write_text("\n".join(case1.table(rows)) + "\n")
+    made.append(("Fig. 4, case 1 convergence of the curvature forms", "case1.png"))
+    for name, title in (("fig7", "Fig. 7, case 2 force against deflection"), ("fig10", "Fig. 10, case 3b voltage against deflection"),
+                        ("fig12", "Fig. 12, case 3c deformed plate at 500 V")):
+        log(f"figure {name}")
+        figures.FIGURES[name](out)
+        made.append((title, next(p.name for p in out.glob(f"{name}_*.png"))))
+    return made
+
+
+def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=()):
     passed = sum(c.passed for c in checks)
     lines = [
         "# Verification report", "",
@@ -103,6 +121,10 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall):
               "" if failed else "estimate grows like (L/h)^2 and like 1/(stiffness ratio), Newton iterations grow with the load (more load steps).",
               "", "For the time-step rows the error column is the largest energy drift |E(t) - E(0)| / E(0) of a free",
               "vibration with rho_inf = 1 (energy conserved by the scheme up to the nonlinearity and Newton tolerance)."]
+    if figures:
+        lines += ["", "## The paper's figures (direct back end)", ""]
+        lines += [f"- {title}: `{png}`" for title, png in figures]
+        lines += ["- Figs. 13-14 (case 4 dynamics): `python -m verification.case4 --out DIR` (1000 time steps; see README)."]
     out.mkdir(parents=True, exist_ok=True)
     (out / "verification.md").write_text("\n".join(lines) + "\n")
     (out / "verification.json").write_text(json.dumps(
@@ -129,7 +151,8 @@ def main(argv=None):
     wp = studies.work_precision(meshes=(4, 8, 16) if args.quick else (4, 8, 16, 32))
     log("stability study")
     stab = studies.stability(quick=args.quick) + studies.dynamic_time_steps(quick=args.quick)
-    ok = write_report(Path(args.out), checks, wp, stab, args.quick, time.perf_counter() - t0)
+    figures = [] if args.quick else paper_figures(Path(args.out), log)
+    ok = write_report(Path(args.out), checks, wp, stab, args.quick, time.perf_counter() - t0, figures)
     failed = [c for c in checks if not c.passed]
     for c in failed:
         log(f"FAIL: {c.case}: {c.quantity}: {c.value} vs {c.reference} (error {c.error:.3g} > {c.tolerance:g})")

@@ -82,6 +82,23 @@ class DynamicProblem:
         ncells = len(problem.element_of)
         self._act_index = {k: _cell_index(getattr(problem.data, k), ncells) for k in ("n_act", "m_act", "w_act")}
         self.M = self._mass()
+        # r as a function of its own (collapsed) space, for point values: collapsed once, not per record
+        Vr, self._r_dofs = problem.V.sub(0).collapse()
+        self._r = fem.Function(Vr)
+
+    def point_displacements(self, u, points):
+        """r - X at plate points, each from the first element containing it (PlateProblem.point_displacements)."""
+        p = self.problem
+        p.set_state(u)
+        self._r.x.array[:] = p.u.x.array[self._r_dofs]
+        out = np.zeros((len(points), 3))
+        for k, at in enumerate(points):
+            e, _, _ = self.model.mesh.locate(at)
+            local = np.flatnonzero(p.element_of == e)
+            if len(local):
+                x = np.array([[at[0], at[1], 0.0]])
+                out[k] = self._r.eval(x, local[:1].astype(np.int32)) - x[0]
+        return self.comm.allreduce(out, op=MPI.SUM)
 
     # ------------------------------------------------------------------ set-up
     def _mass(self):
@@ -312,7 +329,7 @@ def _integrate(dyn, an, points, lin, res, log, initial_state):
         dyn.set_loads(t)
         e = dyn.energies(u, v)
         e["work"] = work
-        res.records.append({"t": t, "u": problem.gather(u), "points": problem.point_displacements(u, points), **e})
+        res.records.append({"t": t, "u": problem.gather(u), "points": dyn.point_displacements(u, points), **e})
 
     record(0.0, u, v)
     dt_out = an.output_interval or an.time_step

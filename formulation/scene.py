@@ -85,6 +85,7 @@ class Analysis:
     max_iterations: int = 25
     tolerance: float = 1e-16  # on the energy norm |du.R|, relative to the step's first one
     max_cutbacks: int = 12
+    linear_solver: str = "direct"  # fenicsx backend: "direct" (MUMPS / LU) or "iterative" (GMRES + block Jacobi ILU)
     # dynamic analyses (kind = "dynamic")
     end_time: float = 0.0
     time_step: float = 0.0
@@ -397,6 +398,7 @@ def parse_scene(data, path=""):
         max_iterations=_integer(an, "max_iterations", "analysis", 25),
         tolerance=_number(an, "tolerance", "analysis", positive=True, default=1e-16),
         max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0),
+        linear_solver=_choice(an, "linear_solver", "analysis", ("direct", "iterative"), "direct"),
         **_dynamic_settings(an),
     )
     _check_histories(analysis, patches, point_loads, histories, materials, base)

@@ -62,30 +62,41 @@ def fill_plate_data(data, model, element_of):
         func.x.scatter_forward()
 
 
+def cell_dof_table(space, num_cells):
+    """(cells, n) local DOFs of every cell in a (sub)space, parent numbering (the subspace is made once:
+    dolfinx builds a new sub-dofmap on every ``V.sub(i)`` call, seconds per thousand cells)."""
+    if num_cells == 0:
+        return np.zeros((0, 0), dtype=np.int64)
+    return np.array([fc.cell_dofs(space, c) for c in range(num_cells)], dtype=np.int64)
+
+
 def dof_map_entries(V, model, element_of, col_q, nf, slots):
     """Rows (local dolfinx DOFs), columns (unknowns; -1 = fixed coordinate), values and q index of P."""
     mesh = model.mesh
     S = model.cs.shape[1]
-    rows, cols, vals, qidx = [], [], [], []
-    kinds = np.arange(3)
-    for c, e in enumerate(element_of):
-        nodes = mesh.elements[e][list(up.BASIX_TO_PAPER)]
-        scale = np.tile([1.0, mesh.l[e], mesh.w[e]], 4)  # local DOF 3 v + kind
-        for i in range(3):
-            q = (9 * nodes[:, None] + 3 * kinds[None, :] + i).ravel()
-            rows.append(fc.cell_dofs(V.sub(0).sub(i), c))
-            cols.append(col_q[q])
-            vals.append(scale)
-            qidx.append(q)
-        for j in range(min(S, slots)):
-            k = model.sensor_dof[e, j]
-            if k >= 0:
-                rows.append(fc.cell_dofs(V.sub(1), c)[j:j + 1])  # the slots of a cell, in order
-                cols.append(np.array([nf + k]))
-                vals.append(np.ones(1))
-                qidx.append(np.array([-1]))
-    if not rows:  # a rank without cells
+    C = len(element_of)
+    if C == 0:  # a rank without cells
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    nodes = mesh.elements[element_of][:, list(up.BASIX_TO_PAPER)]  # (C, 4)
+    ones = np.ones(C)
+    # local DOF 3 v + kind of each component's sub-space: scale (1, l, w) of kind r, r_x, r_y
+    scale = np.tile(np.column_stack([ones, mesh.l[element_of], mesh.w[element_of]]), (1, 4))  # (C, 12)
+    rows, cols, vals, qidx = [], [], [], []
+    for i in range(3):
+        q = (9 * nodes[:, :, None] + 3 * np.arange(3)[None, None, :] + i).reshape(C, 12)
+        rows.append(cell_dof_table(V.sub(0).sub(i), C).ravel())
+        cols.append(col_q[q].ravel())
+        vals.append(scale.ravel())
+        qidx.append(q.ravel())
+    if min(S, slots):
+        sensor = cell_dof_table(V.sub(1), C)  # the slots of a cell, in order
+        for j in range(min(S, slots)):
+            k = model.sensor_dof[element_of, j]
+            has = k >= 0
+            rows.append(sensor[has, j])
+            cols.append(nf + k[has])
+            vals.append(np.ones(int(has.sum())))
+            qidx.append(-np.ones(int(has.sum()), dtype=np.int64))
     return (np.concatenate(rows).astype(np.int64), np.concatenate(cols).astype(np.int64), np.concatenate(vals),
             np.concatenate(qidx).astype(np.int64))
 
@@ -248,11 +259,13 @@ class PlateProblem:
     def sensor_fields(self):
         """Current sensor voltage of each slot as DG0 cell functions (0 where a cell has no sensor)."""
         V0 = fc.function_space(self.dmesh, fc.standard_element("DG", 0))
+        C = len(self.element_of)
+        sensor, dst0 = cell_dof_table(self.V.sub(1), C), cell_dof_table(V0, C)
         out = []
         for j in range(self.slots):
             f = fem.Function(V0, name="sensor_voltage" + (f"_{j}" if j else ""))
-            src = np.array([fc.cell_dofs(self.V.sub(1), c)[j] for c in range(len(self.element_of))])
-            dst = np.array([V0.dofmap.cell_dofs(c)[0] for c in range(len(self.element_of))])
-            f.x.array[dst] = self.u.x.array[src] if len(src) else 0.0
+            if len(self.element_of):
+                src, dst = sensor[:, j], dst0[:, 0]
+                f.x.array[dst] = self.u.x.array[src]
             out.append(f)
         return out

@@ -55,21 +55,44 @@ def default_linear_solver(comm):
     return "petsc"
 
 
+#: the iterative choice: CG with algebraic multigrid (GAMG), solved tightly enough for the direct
+#: back end's energy-norm test.  Measured on case 3b (12 x 6 .. 24 x 12): CG + GAMG converges with the
+#: direct solver's Newton iterations (about 2-6x its time at these sizes); GMRES + GAMG breaks down
+#: at every restart, GMRES + ILU(0) and block Jacobi / ILU(1) stall (the thin-plate tangent in
+#: absolute coordinates has a condition number of order 1e12).  CG needs a symmetric positive
+#: definite tangent: for sensor scenes (an indefinite voltage block) pass ``-ksp_type minres``.
+ITERATIVE = {"ksp_type": "cg", "ksp_rtol": 1e-12, "ksp_atol": 0.0, "ksp_max_it": 5000, "pc_type": "gamg"}
+LINEAR_SOLVERS = ("direct", "iterative")
+FACTOR_PCS = ("lu", "cholesky")
+
+
+def linear_options(comm, kind="direct"):
+    """KSP/PC options of a linear-solver choice: "direct" (MUMPS where PETSc has it, else SuperLU_dist,
+    else PETSc's own LU) or "iterative" (:data:`ITERATIVE`)."""
+    if kind == "direct":
+        return {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": default_linear_solver(comm)}
+    if kind == "iterative":
+        return dict(ITERATIVE)
+    raise ValueError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {kind!r}")
+
+
 def snes_options(comm, settings, petsc_options=None):
-    """The SNES/KSP options: Newton with a full step, direct LU, the scene's iteration limit; user options win."""
-    opts = {
-        "snes_type": "newtonls",
-        "snes_linesearch_type": "basic",
-        "snes_max_it": settings.max_iterations,
-        "ksp_type": "preonly",
-        "pc_type": "lu",
-        "pc_factor_mat_solver_type": default_linear_solver(comm),
-    }
+    """The SNES/KSP options: Newton with a full step, the scene's linear solver and iteration limit; user options win.
+
+    A user pc_type that is not a factorization drops the default pc_factor_mat_solver_type (MUMPS has
+    no ILU; PETSc would refuse it), so ``-ksp_type gmres -pc_type ilu`` works as typed.
+    """
+    opts = {"snes_type": "newtonls", "snes_linesearch_type": "basic", "snes_max_it": settings.max_iterations}
+    opts.update(linear_options(comm, getattr(settings, "linear_solver", "direct")))
+    user = {}
     for key, val in (petsc_options or {}).items():
         key = str(key).lstrip("-")
         if not key:
             raise ValueError("petsc_options: empty option name")
-        opts[key] = val
+        user[key] = val
+    if str(user.get("pc_type", opts["pc_type"])) not in FACTOR_PCS and "pc_factor_mat_solver_type" not in user:
+        opts.pop("pc_factor_mat_solver_type", None)
+    opts.update(user)
     return opts
 
 

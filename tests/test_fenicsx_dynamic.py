@@ -1,8 +1,8 @@
 """Dynamics in the FEniCSx back end against the direct one: the same time histories (coarse case 4).
 
-Three coarse case 4 scenes (4 x 2 elements, one sensor voltage per element): the step load from
-rest, a static state released at t = 0 (initial = "static", outputs every 2 steps), and a harmonic
-actuator voltage with Rayleigh damping.  Every history column (output point, sensor voltages,
+Coarse case 4 scenes (4 x 2 elements, one sensor voltage per element): the step load from rest,
+a static state released at t = 0 (initial = "static", outputs every 2 steps), a harmonic actuator
+voltage with Rayleigh damping, adaptive steps; and the step load on 2 MPI ranks.  Every history column (output point, sensor voltages,
 energies, work) agrees to 1e-6 of the column's largest magnitude over the whole run.  The only new
 compiled form is the (small) mass form; the residual, tangent and energy forms are the static ones.
 """
@@ -119,6 +119,17 @@ def test_harmonic_actuator_voltage_same_history():
     rd, rf = run_both(ACTUATOR)
     uz = [h["points"][0]["displacement"][2] for h in rf["history"]]
     assert max(map(abs, uz)) > 1e-6
+    assert_same_history(rd, rf)
+
+
+def test_adaptive_steps_same_history():
+    """Adaptive steps (local error estimate, rejections, steps ending on the output times): same steps, same history."""
+    over = {"mesh": {"nx": 4, "ny": 2},
+            "analysis": {"end_time": 0.01, "time_step": 2e-3, "output_interval": 2e-3, "adaptive": True, "error_tolerance": 0.2}}
+    rd, rf = run_both(over)
+    assert rf["solver"]["rejected_steps"] == rd["solver"]["rejected_steps"] > 0
+    assert rf["solver"]["time_steps"] == rd["solver"]["time_steps"]
+    assert len(rf["history"]) == 6
     assert_same_history(rd, rf)
 
 

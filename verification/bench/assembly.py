@@ -1,0 +1,121 @@
+"""Benchmark: residual + tangent assembly per element, direct (Numba kernels + sparse assembly) vs FEniCSx (FFCx forms).
+
+    python -m verification.bench.assembly [--quick] [--sizes 96,1008,10080,101376] [--repeat 3] [--json FILE]
+
+Case 3b (two-sided actuators, exact curvature, 5 x 5 Gauss points) meshed nx x ny, at one random
+deformed state (the same for both).  Direct: ``System.residual`` without and with the tangent
+(element kernels + bincount CSR assembly).  FEniCSx: ``assemble_vector`` / ``assemble_matrix`` of
+the compiled forms (serial), and the same through the unknown map P (R = P^T R_dolfinx,
+K = P^T K_dolfinx P).  Also the relative difference of the two back ends' residuals and tangents
+(the same unknown numbering), which must be at round-off: the timings compare the same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+import numpy as np
+
+from verification.bench import best_of, fitted_exponent, header, write_json
+
+SCENE = "verification/scenes/case3b.toml"
+GRIDS = {96: (12, 8), 288: (24, 12), 1008: (36, 28), 4608: (96, 48), 10080: (120, 84), 101376: (384, 264)}
+
+
+def state(system, seed=0):
+    """The reference configuration perturbed by 1e-3 (coordinates): a deformed state."""
+    u = system.initial()
+    u[: system.nf] += 1e-3 * np.random.default_rng(seed).standard_normal(system.nf)
+    return u
+
+
+def measure(E, repeat, lam=1.0):
+    from dolfinx import fem
+    from petsc4py import PETSc
+
+    from formulation.scene import load_scene
+    from verification.direct.model import System, build_model
+    from verification.fenicsx.problem import PlateProblem
+
+    nx, ny = GRIDS[E]
+    model = build_model(load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}}))
+    system = System(model, reduced=True)
+    u = state(system)
+    system.residual(u, lam)  # Numba compile / warm-up
+    t_dr, (Rd, _), n1 = best_of(lambda: system.residual(u, lam, tangent=False), repeat)
+    t_drk, (_, Kd), n2 = best_of(lambda: system.residual(u, lam), repeat)
+
+    problem = PlateProblem(model)
+    x = problem.new_residual_vector()
+    lo, hi = x.getOwnershipRange()
+    x.setArray(u[lo:hi])
+    problem.set_state(x, lam)
+
+    def vec():
+        with problem._b.localForm() as loc:
+            loc.set(0.0)
+        fem.petsc.assemble_vector(problem._b, problem.R_form)
+
+    def mat():
+        problem._A.zeroEntries()
+        fem.petsc.assemble_matrix(problem._A, problem.K_form)
+        problem._A.assemble()
+
+    vec(), mat()
+    t_fr, _, n3 = best_of(vec, repeat)
+    t_fk, _, n4 = best_of(mat, repeat)
+    Rf = problem.new_residual_vector()
+    t_fpr, _, _ = best_of(lambda: problem.residual(x, lam, Rf), repeat)
+    Kf = problem.tangent(x, lam)
+    t_fpk, _, _ = best_of(lambda: problem.tangent(x, lam, Kf), repeat)
+    # agreement (serial: the PETSc vector / matrix is the whole system)
+    r = Rf.getArray(readonly=True)
+    ai, aj, av = Kf.getValuesCSR()
+    import scipy.sparse as sp
+
+    Kf_sp = sp.csr_matrix((av, aj, ai), shape=Kf.getSize())
+    Kd = Kd.tocsr()
+    dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
+    del PETSc
+    return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
+            "direct": {"residual": t_dr, "residual_tangent": t_drk},
+            "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,
+                        "residual_via_P": t_fpr, "tangent_via_P": t_fpk},
+            "residual_rel_diff": float(np.linalg.norm(r - Rd) / np.linalg.norm(Rd)),
+            "tangent_rel_diff": float(dK), "runs": min(n1, n2, n3, n4)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m verification.bench.assembly", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="96 and 288 elements")
+    ap.add_argument("--sizes", default="96,1008,10080,101376")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    sizes = [96, 288] if args.quick else [int(s) for s in args.sizes.split(",")]
+    header("assembly: residual + tangent per element, case 3b, exact curvature, 5 x 5 Gauss points"
+           f" (kernel {os.environ.get('ANCF_KERNEL', 'default')})")
+    print(f"{'E':>7} {'unknowns':>9} | {'direct R':>9} {'R+K':>9} {'us/el':>7} | {'FFCx R':>9} {'K':>9} {'us/el':>7} | "
+          f"{'via P R+K':>9} | {'FFCx/dir':>8} | {'|dR|/|R|':>9} {'max|dK|/max|K|':>14}", flush=True)
+    rows = []
+    for E in sizes:
+        r = measure(E, args.repeat)
+        rows.append(r)
+        d, f = r["direct"], r["fenicsx"]
+        print(f"{E:7d} {r['unknowns']:9d} | {d['residual']:9.4f} {d['residual_tangent']:9.4f} "
+              f"{1e6 * d['residual_tangent'] / E:7.1f} | {f['residual']:9.4f} {f['tangent']:9.4f} "
+              f"{1e6 * f['residual_tangent'] / E:7.1f} | {f['residual_via_P'] + f['tangent_via_P']:9.4f} | "
+              f"{f['residual_tangent'] / d['residual_tangent']:8.2f} | {r['residual_rel_diff']:9.1e} {r['tangent_rel_diff']:14.1e}",
+              flush=True)
+    Es = [r["elements"] for r in rows]
+    p_d = fitted_exponent(Es, [r["direct"]["residual_tangent"] for r in rows])
+    p_f = fitted_exponent(Es, [r["fenicsx"]["residual_tangent"] for r in rows])
+    print(f"fitted exponent of R+K cost vs elements: direct {p_d:.2f}, FEniCSx {p_f:.2f} (1 = linear)")
+    print("(seconds, best of --repeat; FFCx/dir = FFCx forms' R+K time over the direct back end's R+K)")
+    write_json(args.json, {"benchmark": "assembly", "rows": rows, "exponent": {"direct": p_d, "fenicsx": p_f}})
+    return rows
+
+
+if __name__ == "__main__":
+    main()

@@ -17,7 +17,10 @@ forms.  The time-dependent data are set per evaluation: the actuator resultants 
 w_act = sum over histories of f_h(t) n_h, f_h(t) m_h, f_h(t)^2 w_h, with lam = 1) and the point
 forces (the problem's load vector = F(t) in the unknown numbering).  The Newton loop is our own on
 PETSc vectors and matrices (a KSP preonly/LU reused across iterations and steps), so it stops on
-the same iterate as the direct one and runs unchanged under MPI.
+the same iterate as the direct one and runs unchanged under MPI.  Output files: result.json (with
+the "history" list of verification.direct.run.dynamic_result_of), history.csv, and plate.xdmf, the
+direct back end's XDMF time series (nodal displacement, element sensor voltage) from the gathered
+states, written by rank 0.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from formulation import fem_compat as fc
 from formulation import ufl_plate as up
 from verification.direct.dynamic import REFACTOR_AFTER, DynamicError, Loads, alpha_parameters
 from verification.fenicsx.problem import unknown_numbering
-from verification.fenicsx.solve import default_linear_solver
+from verification.fenicsx.solve import snes_options
 
 OPTIONS_PREFIX = "ancf_dyn_"
 
@@ -191,16 +194,16 @@ class DynamicProblem:
 
 
 class LinearSolver:
-    """KSP preonly + LU (MUMPS / SuperLU_dist / PETSc); refactors when its operator is re-assembled."""
+    """The static solver's KSP choice (verification.fenicsx.solve.snes_options without the SNES keys):
+    by default preonly + LU (MUMPS / SuperLU_dist / PETSc), refactored only when its operator is
+    re-assembled, so the factorisation is kept across iterations and steps (modified Newton).
+    ([analysis] linear_solver = "iterative" keeps the preconditioner instead; CG needs
+    ``-ksp_type minres`` for sensor scenes, whose voltage block is indefinite.)"""
 
-    def __init__(self, comm, petsc_options=None):
+    def __init__(self, comm, settings, petsc_options=None):
         self.ksp = PETSc.KSP().create(comm)
         self.ksp.setOptionsPrefix(OPTIONS_PREFIX)
-        self.options = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": default_linear_solver(comm)}
-        for key, val in (petsc_options or {}).items():
-            key = str(key).lstrip("-")
-            if key.startswith(("ksp_", "pc_", "mat_")):
-                self.options[key] = val
+        self.options = {k: v for k, v in snes_options(comm, settings, petsc_options).items() if not k.startswith("snes_")}
         db = PETSc.Options()
         for key, val in self.options.items():
             db[OPTIONS_PREFIX + key] = val
@@ -217,6 +220,11 @@ class LinearSolver:
             return False
         return self.ksp.getConvergedReason() >= 0
 
+    def reason(self):
+        names = {v: k for k, v in vars(PETSc.KSP.ConvergedReason).items() if isinstance(v, int)}
+        r = self.ksp.getConvergedReason()
+        return f"KSP {names.get(r, r)}; {self.options.get('ksp_type')} + {self.options.get('pc_type')}"
+
     def close(self):
         db = PETSc.Options()
         for key in self.options:
@@ -230,7 +238,7 @@ def solve_dynamic(dyn, settings, points=(), progress=True, petsc_options=None, s
     problem = dyn.problem
     assembly0 = problem.timing["assembly"]
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress and dyn.comm.rank == 0 else None
-    lin = LinearSolver(dyn.comm, petsc_options)
+    lin = LinearSolver(dyn.comm, settings, petsc_options)
     res = FenicsxDynamicResult(problem)
     try:
         _integrate(dyn, settings, points, lin, res, log, initial_state)
@@ -311,7 +319,8 @@ def _integrate(dyn, an, points, lin, res, log, initial_state):
         dphi = new()
         lin.set_operator(Kpp)
         if not lin.solve(b, dphi):
-            raise DynamicError("dynamic solve: singular voltage block at t = 0", res)
+            res.message = f"dynamic solve: the linear solve for the initial sensor voltages failed ({lin.reason()})"
+            raise DynamicError(res.message, res)
         u.axpy(1.0, dyn.zero_q(dphi))
         dyn.residual(u, 0.0, R)
         Kpp.destroy()
@@ -320,7 +329,8 @@ def _integrate(dyn, an, points, lin, res, log, initial_state):
     a = new()
     lin.set_operator(Mff)
     if not lin.solve(dyn.zero_phi(-R), a):
-        raise DynamicError("dynamic solve: singular mass matrix", res)
+        res.message = f"dynamic solve: the linear solve for the initial acceleration failed ({lin.reason()})"
+        raise DynamicError(res.message, res)
     dyn.zero_phi(a)
     Mff.destroy()
     t, work = 0.0, 0.0

@@ -185,4 +185,32 @@ def dynamic_time_steps(quick=False):
                          steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
                          newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
                          error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=wall, message=result["solver"]["message"]))
+    if not quick:
+        rows += large_amplitude_free_vibration()
+    return rows
+
+
+def large_amplitude_free_vibration(alpha=0.5, periods=5):
+    """A strip released from a large static deflection (P L^2/EI = alpha, w/L ~ 0.16): energy drift per rho_inf."""
+    from verification.checks import first_frequency_scene
+    from verification.direct.run import run_direct
+
+    rows = []
+    base, period = first_frequency_scene(end_periods=periods)
+    raw = base.raw
+    L, W = raw["plate"]["length"], raw["plate"]["width"]
+    P = alpha * 200e9 * W * 1e-3**3 / 12 / L**2
+    for rho in (1.0, 0.9):
+        data = {**raw, "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, -P / 2], "history": "release"},
+                                           {"at": [L, W], "force": [0, 0, -P / 2], "history": "release"}]},
+                "analysis": {**raw["analysis"], "rho_inf": rho, "load_steps": 10}}
+        t0 = time.perf_counter()
+        result, ok = run_direct(parse_scene(data), progress=False)
+        energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
+        rows.append(dict(group="large amplitude", case=f"free vibration from P L^2/EI = {alpha:g} (w/L = "
+                         f"{abs(result['history'][0]['points'][0]['displacement'][2]) / L:.2f}), rho_inf = {rho:g}, {periods} periods",
+                         backend="direct", converged=ok, steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
+                         newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
+                         error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=time.perf_counter() - t0,
+                         message=result["solver"]["message"]))
     return rows

@@ -78,12 +78,16 @@ def measure(E, repeat, lam=1.0):
     Kd = Kd.tocsr()
     dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
     del PETSc
+    # the round-off floor of a residual in absolute coordinates: eps max|K| max|q| (static.at_roundoff);
+    # it grows like h^-2..h^-4 under refinement, so relative differences grow with it
+    floor = np.finfo(float).eps * abs(Kd).max() * np.abs(u[: system.nf]).max()
     return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
             "direct": {"residual": t_dr, "residual_tangent": t_drk},
             "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,
                         "residual_via_P": t_fpr, "tangent_via_P": t_fpk},
             "residual_rel_diff": float(np.linalg.norm(r - Rd) / np.linalg.norm(Rd)),
-            "tangent_rel_diff": float(dK), "runs": min(n1, n2, n3, n4)}
+            "tangent_rel_diff": float(dK), "residual_diff_over_roundoff": float(np.abs(r - Rd).max() / floor),
+            "runs": min(n1, n2, n3, n4)}
 
 
 def main(argv=None):
@@ -106,13 +110,15 @@ def main(argv=None):
         print(f"{E:7d} {r['unknowns']:9d} | {d['residual']:9.4f} {d['residual_tangent']:9.4f} "
               f"{1e6 * d['residual_tangent'] / E:7.1f} | {f['residual']:9.4f} {f['tangent']:9.4f} "
               f"{1e6 * f['residual_tangent'] / E:7.1f} | {f['residual_via_P'] + f['tangent_via_P']:9.4f} | "
-              f"{f['residual_tangent'] / d['residual_tangent']:8.2f} | {r['residual_rel_diff']:9.1e} {r['tangent_rel_diff']:14.1e}",
+              f"{f['residual_tangent'] / d['residual_tangent']:8.2f} | {r['residual_rel_diff']:9.1e} {r['tangent_rel_diff']:14.1e} "
+              f"{r['residual_diff_over_roundoff']:13.2f}",
               flush=True)
     Es = [r["elements"] for r in rows]
     p_d = fitted_exponent(Es, [r["direct"]["residual_tangent"] for r in rows])
     p_f = fitted_exponent(Es, [r["fenicsx"]["residual_tangent"] for r in rows])
     print(f"fitted exponent of R+K cost vs elements: direct {p_d:.2f}, FEniCSx {p_f:.2f} (1 = linear)")
-    print("(seconds, best of --repeat; FFCx/dir = FFCx forms' R+K time over the direct back end's R+K)")
+    print("(seconds, best of --repeat; FFCx/dir = FFCx forms' R+K time over the direct back end's R+K; "
+          "floor = eps max|K| max|q|, the residual's round-off level in absolute coordinates)")
     write_json(args.json, {"benchmark": "assembly", "rows": rows, "exponent": {"direct": p_d, "fenicsx": p_f}})
     return rows
 

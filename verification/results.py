@@ -87,6 +87,28 @@ def result_dict(scene, backend, form, steps, sensor_voltages, solver, timing, ex
     return out
 
 
+def history_entry(t, scene, displacements, sensor_voltages, record):
+    """One recorded time of a dynamic run: output-point displacements, sensor voltages, energies."""
+    return {"t": t,
+            "points": [{"name": p.name, "at": list(p.at), "displacement": list(map(float, d))}
+                       for p, d in zip(scene.outputs, displacements, strict=True)],
+            "sensor_voltages": sensor_voltages,
+            "energy": {k: record[k] for k in ("kinetic", "strain", "electric", "work")}}
+
+
+def dynamic_result_dict(scene, backend, model, nf, history, res, timing, extra=None):
+    """The result dict of a (possibly partial) dynamic run of either back end; ``history`` from history_entry."""
+    last = history[-1] if history else None
+    steps = [{"load_factor": 1.0, "t": h["t"], "newton_iterations": None, "points": h["points"]} for h in history[-1:]]
+    a = scene.analysis
+    solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
+              "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
+              "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
+    ext = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
+           "unknowns": {"coordinates": nf, "voltages": model.num_phi}, "history": history, **(extra or {})}
+    return result_dict(scene, backend, model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, ext)
+
+
 def summary_lines(result):
     """A short human summary of a result dict."""
     lines = [f"{result['scene']['title']}  [{result['backend']}, {result['curvature']} curvature]"]

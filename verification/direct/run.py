@@ -10,7 +10,7 @@ from verification.direct.dynamic import DynamicError, Loads, solve_dynamic
 from verification.direct.model import build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
 from verification.direct.static import SolveError, solve_static
-from verification.results import result_dict, write_csv, write_json, write_time_series, write_vtu
+from verification.results import dynamic_result_dict, history_entry, result_dict, write_csv, write_json, write_time_series, write_vtu
 
 
 def result_of(scene, res):
@@ -55,22 +55,9 @@ def dynamic_result_of(scene, res):
     history = []
     for rec in res.records:
         q, phi = system.split(rec["u"])
-        history.append({
-            "t": rec["t"],
-            "points": [{"name": p.name, "at": list(p.at), "displacement": point_displacement(model, q, p.at).tolist()}
-                       for p in scene.outputs],
-            "sensor_voltages": sensor_voltages(model, phi),
-            "energy": {k: rec[k] for k in ("kinetic", "strain", "electric", "work")},
-        })
-    last = history[-1] if history else None
-    steps = [{"load_factor": 1.0, "t": h["t"], "newton_iterations": None, "points": h["points"]} for h in history[-1:]]
-    a = scene.analysis
-    solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
-              "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
-              "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
-    extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
-             "unknowns": {"coordinates": system.nf, "voltages": model.num_phi}, "history": history}
-    return result_dict(scene, "direct", model.form, steps, last["sensor_voltages"] if last else {}, solver, dict(res.timing), extra)
+        disp = [point_displacement(model, q, p.at) for p in scene.outputs]
+        history.append(history_entry(rec["t"], scene, disp, sensor_voltages(model, phi), rec))
+    return dynamic_result_dict(scene, "direct", model, system.nf, history, res, dict(res.timing))
 
 
 def history_table(result):

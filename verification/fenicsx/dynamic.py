@@ -445,32 +445,15 @@ def full_coordinates(model, col_q, u):
 
 
 def dynamic_result_of(scene, res, timing):
-    """The result dict of a (possibly partial) dynamic run, in verification.direct.run.dynamic_result_of's shape."""
+    """The result dict of a (possibly partial) dynamic run, in the direct back end's shape."""
     from verification.direct.post import sensor_voltages
-    from verification.results import result_dict
+    from verification.results import dynamic_result_dict, history_entry
 
     problem = res.problem
     model = problem.model
-    history = []
-    for rec in res.records:
-        history.append({
-            "t": rec["t"],
-            "points": [{"name": p.name, "at": list(p.at), "displacement": rec["points"][k].tolist()}
-                       for k, p in enumerate(scene.outputs)],
-            "sensor_voltages": sensor_voltages(model, rec["u"][problem.nf:]),
-            "energy": {k: rec[k] for k in ("kinetic", "strain", "electric", "work")},
-        })
-    last = history[-1] if history else None
-    steps = [{"load_factor": 1.0, "t": h["t"], "newton_iterations": None, "points": h["points"]} for h in history[-1:]]
-    a = scene.analysis
-    solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
-              "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
-              "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
-    extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
-             "unknowns": {"coordinates": problem.nf, "voltages": model.num_phi}, "history": history,
-             "mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank},
-             "dolfinx": fc.dolfinx.__version__}
-    return result_dict(scene, "fenicsx", model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, extra)
+    history = [history_entry(rec["t"], scene, rec["points"], sensor_voltages(model, rec["u"][problem.nf:]), rec) for rec in res.records]
+    extra = {"mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
+    return dynamic_result_dict(scene, "fenicsx", model, problem.nf, history, res, timing, extra)
 
 
 def write_dynamic_fields(path, res):

@@ -46,6 +46,10 @@ class Check:
 REGISTRY = []
 
 
+class SkipCheck(Exception):
+    """A check that cannot run here (an optional peer not installed): reported as not run, not failed."""
+
+
 def check(quick=False):
     def deco(fn):
         REGISTRY.append((fn, quick))
@@ -262,7 +266,7 @@ def exudyn_peer():
     from verification import peer_exudyn
 
     if not peer_exudyn.available():
-        return [Check("Exudyn peer", "not installed (pip install exudyn)", math.nan, 0.0, "-", 0.0, backend="exudyn")]
+        raise SkipCheck("Exudyn is not installed (optional extra: pip install exudyn; no wheel for every Python)")
     cases = [("paper case 1 (48 el.)", load_case1(), "tip"), ("elastica strip, PL^2/EI = 5 (16 el.)", elastica_scene(5.0, 16), "tip"),
              ("plate corner force 20 N (6 x 4 el.)", corner_plate_scene(), "corner")]
     out = []

@@ -28,7 +28,7 @@ def _fmt(v):
     return str(v)
 
 
-def run_checks(quick, log):
+def run_checks(quick, log, skipped=None):
     results = []
     for fn, is_quick in checks_mod.REGISTRY:
         if quick and not is_quick:
@@ -36,6 +36,11 @@ def run_checks(quick, log):
         t0 = time.perf_counter()
         try:
             got = fn()
+        except checks_mod.SkipCheck as exc:
+            log(f"  {fn.__name__}: not run: {exc}")
+            if skipped is not None:
+                skipped.append((fn.__name__, str(exc)))
+            continue
         except Exception as exc:  # a check that cannot run is a failed check, reported with its reason
             got = [checks_mod.Check(fn.__name__, f"could not run: {type(exc).__name__}: {exc}", math.nan, 0.0, "-", 0.0)]
         results += got
@@ -81,7 +86,7 @@ def paper_figures(out, log):
     return made
 
 
-def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=()):
+def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=(), skipped=()):
     passed = sum(c.passed for c in checks)
     lines = [
         "# Verification report", "",
@@ -95,6 +100,8 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=()):
     for c in checks:
         lines.append(f"| {c.case} | {c.quantity} | {c.backend} | {_fmt(c.value)} | {_fmt(c.reference)} | {c.source} | "
                      f"{c.error:.2e}{' (abs)' if c.absolute else ''} | {c.tolerance:g} | {c.wall:.2f} | {'pass' if c.passed else '**FAIL**'} |")
+    if skipped:
+        lines += ["", "Not run on this machine: " + "; ".join(f"{name} ({why})" for name, why in skipped) + "."]
     lines += ["", "## Error against run time (mesh refinement)", "",
               "| case | back end | mesh | curvature | result | reference (kind) | error | wall (s) | Newton its |",
               "|---|---|---|---|---:|---|---:|---:|---:|"]
@@ -146,13 +153,14 @@ def main(argv=None):
 
     t0 = time.perf_counter()
     log("checks:")
-    checks = run_checks(args.quick, log)
+    skipped = []
+    checks = run_checks(args.quick, log, skipped)
     log("work-precision study")
     wp = studies.work_precision(meshes=(4, 8, 16) if args.quick else (4, 8, 16, 32))
     log("stability study")
     stab = studies.stability(quick=args.quick) + studies.dynamic_time_steps(quick=args.quick)
     figures = [] if args.quick else paper_figures(Path(args.out), log)
-    ok = write_report(Path(args.out), checks, wp, stab, args.quick, time.perf_counter() - t0, figures)
+    ok = write_report(Path(args.out), checks, wp, stab, args.quick, time.perf_counter() - t0, figures, skipped)
     failed = [c for c in checks if not c.passed]
     for c in failed:
         log(f"FAIL: {c.case}: {c.quantity}: {c.value} vs {c.reference} (error {c.error:.3g} > {c.tolerance:g})")

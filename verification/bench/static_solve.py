@@ -180,6 +180,9 @@ def main(argv=None):
                   f"{r['model_build']:6.2f} {'/'.join(f'{m:.0f}' for m in r['peak_rss_mb']):>13} "
                   f"{sum(r['newton_iterations']):6d} {fmt(r['vs_direct'])} {fmt(r['vs_serial'])}"
                   + ("" if r["ok"] else "  (solve failed)"), flush=True)
+        if "fenicsx2" in got and "fenicsx1" in got and got["fenicsx2"]["vs_serial"] is None:  # 2 ranks ran first
+            got["fenicsx2"]["vs_serial"] = max_rel_diff(got["fenicsx1"], got["fenicsx2"])
+            print(f"{grid:>8} fenicsx2 vs serial: {got['fenicsx2']['vs_serial']:.1e}", flush=True)
     exps = {}
     for b in backends:
         rs = [r for r in rows if r["backend"] == ("direct" if b == "direct" else "fenicsx") and

@@ -15,7 +15,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from verification.direct.model import System, build_model
 
@@ -44,13 +46,39 @@ class StaticResult:
         return self.states[-1][1]
 
 
+class LinearSolver:
+    """Newton systems on a fixed sparsity pattern: banded LU (LAPACK gbsv) after a reverse
+    Cuthill-McKee ordering when that band is narrow (strips: 2-3x faster than SuperLU for case 1),
+    SuperLU (scipy spsolve) otherwise.  The ordering is computed once, from the first matrix."""
+
+    MAX_BAND = 64
+
+    def __init__(self):
+        self.perm = None
+
+    def solve(self, K, rhs):
+        if self.perm is None:
+            self.perm = reverse_cuthill_mckee(K.tocsr(), symmetric_mode=True)
+            Kp = K[self.perm][:, self.perm].tocoo()
+            self.band = int(np.abs(Kp.row - Kp.col).max(initial=0))
+        if self.band > self.MAX_BAND:
+            return spla.spsolve(K.tocsc(), rhs)
+        p, b = self.perm, self.band
+        Kp = K[p][:, p].tocoo()
+        ab = np.zeros((2 * b + 1, K.shape[0]))  # LAPACK band storage: ab[b + i - j, j] = K_ij
+        ab[b + Kp.row - Kp.col, Kp.col] = Kp.data
+        x = np.empty_like(rhs)
+        x[p] = sla.solve_banded((b, b), ab, rhs[p], overwrite_ab=True, check_finite=False)
+        return x
+
+
 def at_roundoff(R, K, q):
     """True when max|R| <= 100 eps max|K| max|q|: the residual of absolute coordinates q cannot
     be made smaller in floating point (element forces of size ~|K| |q| cancel in the sum)."""
     return np.abs(R).max() <= 100 * np.finfo(float).eps * np.abs(K.data).max() * np.abs(q).max(initial=1.0)
 
 
-def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
+def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None):
     """Newton iterations at a fixed load factor; returns (u, iterations, residual norm, e0) or raises.
 
     Converged when |du.R| <= tolerance * max(e0, e_floor): e0 is this step's first |du.R|, e_floor
@@ -71,7 +99,7 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0):
         if rnorm == 0.0:
             return u, it - 1, rnorm, 0.0
         t0 = time.perf_counter()
-        du = spla.spsolve(K.tocsc(), -R)
+        du = (linear or LinearSolver()).solve(K, -R)
         timing["linear_solve"] += time.perf_counter() - t0
         if not np.all(np.isfinite(du)):
             raise FloatingPointError("singular tangent")
@@ -93,6 +121,7 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr):
     system = System(model, reduced=True)
     settings = scene.analysis
     res = StaticResult(system)
+    linear = LinearSolver()
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
     u, lam = system.initial(), 0.0
     nominal = 1.0 / settings.load_steps
@@ -105,7 +134,7 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr):
             (l1, u1), (l0, u0) = res.states[-1], res.states[-2]
             guess = u1 + (target - l1) / (l1 - l0) * (u1 - u0)
         try:
-            u_new, its, rnorm, e0 = newton(system, guess, target, settings, res.timing, log, e_floor)
+            u_new, its, rnorm, e0 = newton(system, guess, target, settings, res.timing, log, e_floor, linear)
         except (FloatingPointError, RuntimeError) as exc:
             res.cutbacks += 1
             cuts_in_a_row += 1

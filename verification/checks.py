@@ -57,11 +57,15 @@ def check(quick=False):
     return deco
 
 
-def _run(scene):
-    from verification.direct.run import run_direct
+def _run(scene, backend="direct"):
+    """Solve a scene with one back end; (result, wall seconds); a failed solve raises."""
+    if backend == "fenicsx":
+        from verification.fenicsx import run_fenicsx as runner
+    else:
+        from verification.direct.run import run_direct as runner
 
     t0 = time.perf_counter()
-    result, ok = run_direct(scene, progress=False)
+    result, ok = runner(scene, progress=False)
     if not ok:
         raise RuntimeError(result["solver"]["message"])
     return result, time.perf_counter() - t0
@@ -287,22 +291,12 @@ def load_case1():
     return load_scene(case1.SCENE)
 
 
-def _fenicsx(scene):
-    from verification.fenicsx import run_fenicsx
-
-    t0 = time.perf_counter()
-    result, ok = run_fenicsx(scene, progress=False)
-    if not ok:
-        raise RuntimeError(result["solver"]["message"])
-    return result, time.perf_counter() - t0
-
-
 def agreement_checks(cases):
     """Output-point displacements and sensor voltages of the two back ends on the same mesh and rule."""
     out = []
     for name, scene in cases:
         ref, wall_d = _run(scene)
-        got, wall_f = _fenicsx(scene)
+        got, wall_f = _run(scene, "fenicsx")
         for p_ref, p_got in zip(ref["steps"][-1]["points"], got["steps"][-1]["points"], strict=True):
             a, b = np.array(p_got["displacement"]), np.array(p_ref["displacement"])
             err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)

@@ -71,10 +71,10 @@ def work_precision(meshes=(4, 8, 16, 32)):
         err = math.hypot(0.5 + d[0] - x, d[2] - z) / 0.5
         rows.append(dict(case="bimorph roll-up, full circle", backend="direct", mesh=f"{nx} x 1", form="exact", result=d[2],
                          reference=z, reference_kind="analytic (circle)", error=err, wall=wall, newton=sum(res.iterations)))
-    from verification.checks import _fenicsx
+    from verification.checks import _run
 
     for nx in meshes:  # the FEniCSx back end on the same meshes (same discretisation, other implementation)
-        result, wall = _fenicsx(elastica_scene(5.0, nx))
+        result, wall = _run(elastica_scene(5.0, nx), "fenicsx")
         d = result["steps"][-1]["points"][0]["displacement"]
         rows.append(dict(case="elastica PL^2/EI = 5", backend="fenicsx", mesh=f"{nx} x 1", form="exact", result=d[2],
                          reference=z5, reference_kind="analytic (elastica)", error=abs(d[2] - z5) / z5, wall=wall,

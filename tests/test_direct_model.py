@@ -162,3 +162,29 @@ def test_point_load_off_node_is_distributed_consistently():
     model = build_model(parse_scene(data))
     f = model.f_ext.reshape(-1, 3, 3)
     assert np.allclose(f[:, 0].sum(0), [1.0, -2.0, 3.0], rtol=0, atol=1e-14)
+
+
+def test_linear_solver_paths_agree():
+    """Banded LU, SuperLU and MUMPS solve the same Newton system (indefinite, with sensors): backward
+    error at round-off (1e-12) and the same step to 1e-6 (the system's condition number is ~1e10)."""
+    import scipy.sparse.linalg as spla
+
+    from verification.direct.static import LinearSolver, _mumps_available
+
+    scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 2}))
+    system = System(build_model(scene))
+    u = system.initial()
+    u[: system.nf] += 1e-4 * np.random.default_rng(2).standard_normal(system.nf)
+    R, K = system.residual(u, 1.0)
+    ref = spla.spsolve(K.tocsc(), -R)
+    banded = LinearSolver()
+    solvers = [banded]
+    if _mumps_available():
+        mumps = LinearSolver(mumps_from=1)
+        mumps.MAX_BAND = 0  # force the large-system path
+        solvers.append(mumps)
+    for solver in solvers:
+        x = solver.solve(K, -R)
+        assert np.linalg.norm(K @ x + R) <= 1e-12 * np.linalg.norm(R)
+        assert np.abs(x - ref).max() <= 1e-6 * np.abs(ref).max()
+    assert banded.band <= banded.MAX_BAND  # the banded path was taken

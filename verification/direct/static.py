@@ -49,18 +49,23 @@ class StaticResult:
 class LinearSolver:
     """Newton systems on a fixed sparsity pattern: banded LU (LAPACK gbsv) after a reverse
     Cuthill-McKee ordering when that band is narrow (strips: 2-3x faster than SuperLU for case 1),
-    SuperLU (scipy spsolve) otherwise.  The ordering is computed once, from the first matrix."""
+    MUMPS through petsc4py for large systems (SciPy's SuperLU took ~21 s per Newton iteration at
+    42 000 unknowns), SuperLU (scipy spsolve) otherwise.  The ordering is computed once."""
 
     MAX_BAND = 64
+    MUMPS_FROM = 20000  # unknowns
 
-    def __init__(self):
+    def __init__(self, mumps_from=None):
         self.perm = None
+        self.mumps_from = self.MUMPS_FROM if mumps_from is None else mumps_from
 
     def solve(self, K, rhs):
         if self.perm is None:
             self.perm = reverse_cuthill_mckee(K.tocsr(), symmetric_mode=True)
             Kp = K[self.perm][:, self.perm].tocoo()
             self.band = int(np.abs(Kp.row - Kp.col).max(initial=0))
+        if self.band > self.MAX_BAND and K.shape[0] >= self.mumps_from and _mumps_available():
+            return _solve_mumps(K, rhs)
         if self.band > self.MAX_BAND:
             return spla.spsolve(K.tocsc(), rhs)
         p, b = self.perm, self.band
@@ -70,6 +75,37 @@ class LinearSolver:
         x = np.empty_like(rhs)
         x[p] = sla.solve_banded((b, b), ab, rhs[p], overwrite_ab=True, check_finite=False)
         return x
+
+
+def _mumps_available():
+    try:
+        from petsc4py import PETSc
+    except ImportError:
+        return False
+    return PETSc.Sys.hasExternalPackage("mumps")
+
+
+def _solve_mumps(K, rhs):
+    """One LU solve with MUMPS (serial communicator) through petsc4py."""
+    from petsc4py import PETSc
+
+    K = K.tocsr()
+    A = PETSc.Mat().createAIJ(size=K.shape, csr=(K.indptr.astype(PETSc.IntType), K.indices.astype(PETSc.IntType), K.data),
+                              comm=PETSc.COMM_SELF)
+    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+    ksp.setOperators(A)
+    ksp.setType("preonly")
+    pc = ksp.getPC()
+    pc.setType("lu")
+    pc.setFactorSolverType("mumps")
+    b = A.createVecLeft()
+    b.setArray(rhs)
+    x = A.createVecRight()
+    ksp.solve(b, x)
+    out = x.getArray().copy()
+    for obj in (ksp, A, b, x):
+        obj.destroy()
+    return out
 
 
 def at_roundoff(R, K, q):

@@ -94,14 +94,7 @@ class DynamicProblem:
         p = self.problem
         p.set_state(u)
         self._r.x.array[:] = p.u.x.array[self._r_dofs]
-        out = np.zeros((len(points), 3))
-        for k, at in enumerate(points):
-            e, _, _ = self.model.mesh.locate(at)
-            local = np.flatnonzero(p.element_of == e)
-            if len(local):
-                x = np.array([[at[0], at[1], 0.0]])
-                out[k] = self._r.eval(x, local[:1].astype(np.int32)) - x[0]
-        return self.comm.allreduce(out, op=MPI.SUM)
+        return p.eval_points(self._r, points)
 
     # ------------------------------------------------------------------ set-up
     def _mass(self):

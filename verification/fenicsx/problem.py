@@ -233,7 +233,10 @@ class PlateProblem:
     def point_displacements(self, u, points):
         """r - X at plate points, each from the first element containing it (as the direct back end)."""
         self.set_state(u)
-        r = self.u.sub(0).collapse()  # Function.eval does not take mixed functions
+        return self.eval_points(self.u.sub(0).collapse(), points)  # Function.eval does not take mixed functions
+
+    def eval_points(self, r, points):
+        """r(X) - X at plate points from a position Function r, gathered over the ranks."""
         out = np.zeros((len(points), 3))
         for k, at in enumerate(points):
             e, _, _ = self.model.mesh.locate(at)

@@ -187,4 +187,9 @@ def test_linear_solver_paths_agree():
         x = solver.solve(K, -R)
         assert np.linalg.norm(K @ x + R) <= 1e-12 * np.linalg.norm(R)
         assert np.abs(x - ref).max() <= 1e-6 * np.abs(ref).max()
+        # new values on the same pattern (MUMPS keeps its analysis and refactors): 2K x = -R gives x / 2
+        x2 = solver.solve(2.0 * K, -R)
+        assert np.abs(x2 - ref / 2).max() <= 1e-6 * np.abs(ref).max()
     assert banded.band <= banded.MAX_BAND  # the banded path was taken
+    if _mumps_available():
+        assert mumps.mumps is not None  # the MUMPS path was taken

@@ -58,6 +58,7 @@ class LinearSolver:
     def __init__(self, mumps_from=None):
         self.perm = None
         self.mumps_from = self.MUMPS_FROM if mumps_from is None else mumps_from
+        self.mumps = None
 
     def solve(self, K, rhs):
         if self.perm is None:
@@ -65,7 +66,9 @@ class LinearSolver:
             Kp = K[self.perm][:, self.perm].tocoo()
             self.band = int(np.abs(Kp.row - Kp.col).max(initial=0))
         if self.band > self.MAX_BAND and K.shape[0] >= self.mumps_from and _mumps_available():
-            return _solve_mumps(K, rhs)
+            if self.mumps is None:
+                self.mumps = MumpsLDLT()
+            return self.mumps.solve(K, rhs)
         if self.band > self.MAX_BAND:
             return spla.spsolve(K.tocsc(), rhs)
         p, b = self.perm, self.band
@@ -85,27 +88,56 @@ def _mumps_available():
     return PETSc.Sys.hasExternalPackage("mumps")
 
 
-def _solve_mumps(K, rhs):
-    """One LU solve with MUMPS (serial communicator) through petsc4py."""
-    from petsc4py import PETSc
+class MumpsLDLT:
+    """Symmetric (indefinite) LDL^T solves with MUMPS through petsc4py on one fixed pattern.
 
-    K = K.tocsr()
-    A = PETSc.Mat().createAIJ(size=K.shape, csr=(K.indptr.astype(PETSc.IntType), K.indices.astype(PETSc.IntType), K.data),
-                              comm=PETSc.COMM_SELF)
-    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
-    ksp.setOperators(A)
-    ksp.setType("preonly")
-    pc = ksp.getPC()
-    pc.setType("lu")
-    pc.setFactorSolverType("mumps")
-    b = A.createVecLeft()
-    b.setArray(rhs)
-    x = A.createVecRight()
-    ksp.solve(b, x)
-    out = x.getArray().copy()
-    for obj in (ksp, A, b, x):
-        obj.destroy()
-    return out
+    The PETSc matrix and solver live as long as this object: each solve copies the new values in
+    and refactors numerically, the analysis (ordering, symbolic factorization) is done once.
+    (A new Mat/KSP per solve leaked ~240 MB per Newton iteration at 42 000 unknowns: 14.6 GB peak.)
+    LDL^T instead of LU: the tangent is symmetric (a Hessian of Pi), and the factorization is ~30%
+    cheaper.  A new pattern (another system) rebuilds the objects."""
+
+    def __init__(self):
+        self.A = None
+
+    def _setup(self, K):
+        from petsc4py import PETSc
+
+        self.close()
+        self.indptr, self.indices = K.indptr.astype(PETSc.IntType), K.indices.astype(PETSc.IntType)
+        self.A = PETSc.Mat().createAIJ(size=K.shape, csr=(self.indptr, self.indices, K.data), comm=PETSc.COMM_SELF)
+        self.A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+        self.ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+        self.ksp.setOperators(self.A)
+        self.ksp.setType("preonly")
+        pc = self.ksp.getPC()
+        pc.setType("cholesky")
+        pc.setFactorSolverType("mumps")
+        self.b, self.x = self.A.createVecLeft(), self.A.createVecRight()
+
+    def solve(self, K, rhs):
+        K = K.tocsr()
+        K.sort_indices()
+        same = (self.A is not None and K.shape == self.A.getSize() and len(K.indices) == len(self.indices)
+                and np.array_equal(K.indptr, self.indptr) and np.array_equal(K.indices, self.indices))
+        if not same:
+            self._setup(K)
+        else:
+            self.A.setValuesCSR(self.indptr, self.indices, K.data)
+            self.A.assemble()
+            self.ksp.setOperators(self.A)
+        self.b.setArray(rhs)
+        self.ksp.solve(self.b, self.x)
+        return self.x.getArray().copy()
+
+    def close(self):
+        if self.A is not None:
+            for obj in (self.ksp, self.A, self.b, self.x):
+                obj.destroy()
+            self.A = None
+
+    def __del__(self):
+        self.close()
 
 
 def at_roundoff(R, K, q):

@@ -15,6 +15,7 @@ is stationary at equilibrium: dPi/dq = 0 (forces) and dPi/dphi_s = 0 (open-circu
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,10 +46,7 @@ class Model:
     mesh: object
     form: str
     sign: float
-    W: np.ndarray  # (E, G) quadrature weight times element area
-    N: np.ndarray  # (E, G, 12) shape functions
-    dN: np.ndarray  # (E, G, 5, 12) d/dx, d/dy, d2/dx2, d2/dy2, d2/dxdy
-    n0: np.ndarray  # (E, G, 3) undeformed unit normal
+    quadrature: int  # n of the n x n Gauss rule
     A: np.ndarray  # (E, 3, 3)
     B: np.ndarray
     D: np.ndarray
@@ -69,6 +67,40 @@ class Model:
     actuator_groups: dict = field(default_factory=dict)
     load_groups: dict = field(default_factory=dict)
 
+    # The basis at the Gauss points is computed on first use (the FEniCSx back end, which tabulates
+    # its own, never builds it: 76 floats per point, ~30 kB per element with 5 x 5 points).
+    @functools.cached_property
+    def _basis(self):
+        mesh, E = self.mesh, self.mesh.num_elements
+        xi, eta, wq = shape.gauss_rule_square(self.quadrature)
+        tab = shape.tabulate(xi, eta, mesh.l, mesh.w)
+        W = wq[None, :] * (mesh.l * mesh.w)[:, None]
+        dN = np.stack([tab[d] for d in DERIVS], axis=2)
+        qe0 = self.q0[self.element_dofs()].reshape(E, 12, 3)
+        n0 = np.cross(np.einsum("ega,eai->egi", tab["x"], qe0), np.einsum("ega,eai->egi", tab["y"], qe0))
+        n0 /= np.linalg.norm(n0, axis=-1, keepdims=True)
+        return W, tab[""], dN, n0
+
+    @property
+    def W(self):
+        """(E, G) quadrature weight times element area."""
+        return self._basis[0]
+
+    @property
+    def N(self):
+        """(E, G, 12) shape functions."""
+        return self._basis[1]
+
+    @property
+    def dN(self):
+        """(E, G, 5, 12) d/dx, d/dy, d2/dx2, d2/dy2, d2/dxdy."""
+        return self._basis[2]
+
+    @property
+    def n0(self):
+        """(E, G, 3) undeformed unit normal."""
+        return self._basis[3]
+
     @property
     def num_q(self):
         return 9 * self.mesh.num_nodes
@@ -87,11 +119,7 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
     mesh = mesh if mesh is not None else mesh_for_scene(scene)
     form = form or scene.analysis.curvature
     sign = field_sign(scene.analysis.field_convention)
-    xi, eta, wq = shape.gauss_rule_square(quadrature or scene.analysis.quadrature)
-    tab = shape.tabulate(xi, eta, mesh.l, mesh.w)
     E = mesh.num_elements
-    W = wq[None, :] * (mesh.l * mesh.w)[:, None]
-    dN = np.stack([tab[d] for d in DERIVS], axis=2)
 
     cover = element_patches(mesh, scene.patches)
     sections = {c: scene.section_of(c) for c in sorted(set(cover))}
@@ -131,11 +159,6 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
     q0[:, 3] = 1.0
     q0[:, 7] = 1.0
     q0 = q0.ravel()
-    qe0 = q0[(9 * mesh.elements[:, :, None] + np.arange(9)).reshape(E, 36)].reshape(E, 12, 3)
-    rx0 = np.einsum("ega,eai->egi", tab["x"], qe0)
-    ry0 = np.einsum("ega,eai->egi", tab["y"], qe0)
-    n0 = np.cross(rx0, ry0)
-    n0 /= np.linalg.norm(n0, axis=-1, keepdims=True)
 
     fixed = []
     for edge in scene.clamped:
@@ -153,7 +176,7 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
         np.add.at(f_ext, dofs, vals[:, None] * np.asarray(load.force)[None, :])
         np.add.at(load_groups.setdefault(load.history, np.zeros(9 * mesh.num_nodes)), dofs, vals[:, None] * np.asarray(load.force)[None, :])
 
-    return Model(scene, mesh, form, sign, W, tab[""], dN, n0, A, B, D, n_act, m_act, w_act, cs, zs, ks,
+    return Model(scene, mesh, form, sign, quadrature or scene.analysis.quadrature, A, B, D, n_act, m_act, w_act, cs, zs, ks,
                  sensor_dof, electrodes, sections, cover, q0, fixed, f_ext,
                  actuator_groups=actuator_groups, load_groups=load_groups)
 

@@ -15,13 +15,20 @@ from formulation.scene import SceneError
 from formulation.ufl_plate import BASIX_TO_PAPER
 
 
+def share(n, comm):
+    """This rank's contiguous slice of n input items (the ranks' slices in rank order cover 0..n-1)."""
+    return slice(n * comm.rank // comm.size, n * (comm.rank + 1) // comm.size)
+
+
 def plate_mesh(comm, mesh):
-    """(dolfinx mesh, element id of each local cell); rank 0 holds the input, dolfinx distributes it."""
-    if comm.rank == 0:
-        cells, x = mesh.elements[:, list(BASIX_TO_PAPER)], mesh.nodes
-    else:
-        cells, x = np.zeros((0, 4), dtype=np.int64), np.zeros((0, 2))
-    dm = fc.create_quad_mesh(comm, cells, x)
+    """(dolfinx mesh, element id of each local cell).
+
+    Every rank hands dolfinx a contiguous share of the cells and of the vertices (no rank holds the
+    whole input for it); dolfinx partitions in parallel and keeps each cell's input index, which is
+    the element id because the shares are in rank order.
+    """
+    cells = mesh.elements[share(mesh.num_elements, comm)][:, list(BASIX_TO_PAPER)]
+    dm = fc.create_quad_mesh(comm, cells, mesh.nodes[share(mesh.num_nodes, comm)])
     element_of = fc.original_cell_index(dm)[: fc.num_owned_cells(dm)]
     check_cells(comm, dm, mesh, element_of)
     return dm, element_of

@@ -38,14 +38,6 @@ def unknown_numbering(model, reduced=True):
     return col, int(free.sum())
 
 
-def quadrature_points_per_direction(model):
-    """n of the model's n x n Gauss rule."""
-    n = int(round(np.sqrt(model.W.shape[1])))
-    if n * n != model.W.shape[1]:
-        raise ValueError(f"quadrature: the model's rule has {model.W.shape[1]} points, not n x n")
-    return n
-
-
 def fill_plate_data(data, model, element_of):
     """Copy the direct model's per-element arrays into the DG0 functions (cell c <- element element_of[c])."""
     arrays = {"A": model.A, "B": model.B, "D": model.D, "n_act": model.n_act, "m_act": model.m_act,
@@ -113,11 +105,13 @@ def petsc_aij(comm, rows, cols, vals, n_local_rows, n_cols):
 
 
 class PlateProblem:
-    """One scene's discrete problem in dolfinx, in the direct back end's unknown numbering."""
+    """One scene's discrete problem in dolfinx, in the direct back end's unknown numbering.
+
+    Uses the model's per-element laminate, actuator and sensor data, supports and loads, not its
+    Gauss-point basis (UFL tabulates its own; the reference plate is flat, so n0 = e_z).
+    """
 
     def __init__(self, model, comm=None, reduced=True, jit_options=None):
-        if not np.allclose(model.n0, [0.0, 0.0, 1.0]):
-            raise ValueError("fenicsx: the UFL linear curvature uses n0 = e_z (a flat reference plate)")
         self.model = model
         self.comm = comm or MPI.COMM_WORLD
         self.jit_options = dict(jit_options or {})
@@ -134,7 +128,7 @@ class PlateProblem:
         self.u = fem.Function(self.V, name="coordinates")
         self.data = up.plate_data(self.dmesh, self.slots)
         fill_plate_data(self.data, model, self.element_of)
-        self.n_gauss = quadrature_points_per_direction(model)
+        self.n_gauss = model.quadrature
         self.Pi = up.internal_potential(self.u, self.data, model.form, self.n_gauss, self.slots)
         R, K = up.residual_and_tangent(self.Pi, self.u)
         self.R_form = self._compile(R, "residual")

@@ -178,10 +178,12 @@ def test_linear_solver_paths_agree():
     R, K = system.residual(u, 1.0)
     ref = spla.spsolve(K.tocsc(), -R)
     banded = LinearSolver()
-    solvers = [banded]
+    superlu = LinearSolver(mumps_from=10**9)
+    superlu.MAX_BAND = 0  # a wide band: SuperLU below mumps_from
+    solvers = [banded, superlu]
     if _mumps_available():
-        mumps = LinearSolver(mumps_from=1)
-        mumps.MAX_BAND = 0  # force the large-system path
+        mumps = LinearSolver()
+        mumps.MAX_BAND = 0  # a wide band: MUMPS
         solvers.append(mumps)
     for solver in solvers:
         x = solver.solve(K, -R)
@@ -191,5 +193,6 @@ def test_linear_solver_paths_agree():
         x2 = solver.solve(2.0 * K, -R)
         assert np.abs(x2 - ref / 2).max() <= 1e-6 * np.abs(ref).max()
     assert banded.band <= banded.MAX_BAND  # the banded path was taken
+    assert superlu.mumps is None  # the SuperLU path was taken
     if _mumps_available():
         assert mumps.mumps is not None  # the MUMPS path was taken

@@ -75,14 +75,14 @@ def _run(scene, backend="direct"):
 E_STRIP, H_STRIP = 200e9, 1e-3
 
 
-def elastica_scene(alpha, nx, length=1.0, width=0.05, form="exact"):
-    """A nu = 0 cantilever strip under a dead transverse tip load P = alpha EI / L^2."""
-    P = alpha * E_STRIP * width * H_STRIP**3 / 12 / length**2
+def elastica_scene(alpha, nx, length=1.0, width=0.05, form="exact", thickness=H_STRIP, nu=0.0, ny=1):
+    """A cantilever strip (nu = 0 unless given) under a dead transverse tip load P = alpha EI / L^2."""
+    P = alpha * E_STRIP * width * thickness**3 / 12 / length**2
     return parse_scene({
         "title": f"elastica strip, P L^2 / EI = {alpha:g}", "plate": {"length": length, "width": width},
-        "materials": {"steel": {"youngs_modulus": E_STRIP, "poisson_ratio": 0.0, "density": 7800.0}},
-        "laminate": {"base": {"material": "steel", "thickness": H_STRIP}},
-        "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+        "materials": {"steel": {"youngs_modulus": E_STRIP, "poisson_ratio": nu, "density": 7800.0}},
+        "laminate": {"base": {"material": "steel", "thickness": thickness}},
+        "mesh": {"nx": nx, "ny": ny}, "boundary": {"clamped": ["x=0"]},
         "loads": {"point": [{"at": [length, 0.0], "force": [0, 0, P / 2]}, {"at": [length, width], "force": [0, 0, P / 2]}]},
         "analysis": {"curvature": form, "load_steps": max(10, int(2 * alpha)), "max_iterations": 40},
         "outputs": {"points": [{"name": "tip", "at": [length, width / 2]}]},

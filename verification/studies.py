@@ -15,7 +15,7 @@ import scipy.sparse.linalg as spla
 
 from formulation.scene import parse_scene
 from verification.analytic import elastica_tip, roll_up_tip
-from verification.checks import E_STRIP, bimorph_scene, elastica_scene, free_curvature
+from verification.checks import bimorph_scene, elastica_scene, free_curvature
 
 
 def condition_estimate(K):
@@ -99,19 +99,6 @@ def observed_orders(rows):
 
 
 # --------------------------------------------------------------------------- stability
-def strip_scene(length=1.0, width=0.05, thickness=1e-3, nx=16, alpha=1.0, nu=0.0, steps=10, E=E_STRIP, ny=1):
-    P = alpha * E * width * thickness**3 / 12 / length**2
-    return parse_scene({
-        "title": "stability strip", "plate": {"length": length, "width": width},
-        "materials": {"m": {"youngs_modulus": E, "poisson_ratio": nu}},
-        "laminate": {"base": {"material": "m", "thickness": thickness}},
-        "mesh": {"nx": nx, "ny": ny}, "boundary": {"clamped": ["x=0"]},
-        "loads": {"point": [{"at": [length, 0.0], "force": [0, 0, P / 2]}, {"at": [length, width], "force": [0, 0, P / 2]}]},
-        "analysis": {"load_steps": steps, "max_iterations": 40},
-        "outputs": {"points": [{"name": "tip", "at": [length, width / 2]}]},
-    })
-
-
 def stability(quick=False):
     """Push each parameter until the solve fails or a stated limit is reached."""
     rows = []
@@ -139,14 +126,14 @@ def stability(quick=False):
 
     z1 = elastica_tip(1.0)[1]
     for ratio in ((1e2, 1e3) if quick else (1e2, 1e3, 1e4)):
-        record("span / thickness", f"L/h = {ratio:g}, PL^2/EI = 1", strip_scene(thickness=1.0 / ratio), z1, fenicsx=True)
+        record("span / thickness", f"L/h = {ratio:g}, PL^2/EI = 1", elastica_scene(1.0, 16, thickness=1.0 / ratio), z1, fenicsx=True)
     for alpha in ((1, 10) if quick else (1, 2, 5, 10, 15, 20)):
-        record("tip load", f"PL^2/EI = {alpha}", strip_scene(alpha=alpha, steps=max(10, 2 * alpha)), elastica_tip(alpha)[1],
+        record("tip load", f"PL^2/EI = {alpha}", elastica_scene(alpha, 16), elastica_tip(alpha)[1],
                fenicsx=alpha in (1, 20))
     if not quick:
         for nx in (1, 2, 64, 128):
-            record("mesh", f"{nx} elements, PL^2/EI = 1", strip_scene(nx=nx), z1)
-        record("Poisson ratio", "nu = 0.49, plate strip 16 x 4, PL^2/EI = 1", strip_scene(nu=0.49, ny=4, width=0.2), None)
+            record("mesh", f"{nx} elements, PL^2/EI = 1", elastica_scene(1.0, nx), z1)
+        record("Poisson ratio", "nu = 0.49, plate strip 16 x 4, PL^2/EI = 1", elastica_scene(1.0, 16, width=0.2, nu=0.49, ny=4), None)
         for ratio in (1.0, 1e-1, 1e-2, 1e-3):
             record("base / piezo stiffness", f"E_base / E_piezo = {ratio:g}, case 3b at 1000 V (12 x 6)", case3b_scene(ratio), None,
                    fenicsx=ratio == 1e-3)

@@ -49,11 +49,12 @@ class StaticResult:
 class LinearSolver:
     """Newton systems on a fixed sparsity pattern: banded LU (LAPACK gbsv) after a reverse
     Cuthill-McKee ordering when that band is narrow (strips: 2-3x faster than SuperLU for case 1),
-    MUMPS through petsc4py for large systems (SciPy's SuperLU took ~21 s per Newton iteration at
-    42 000 unknowns), SuperLU (scipy spsolve) otherwise.  The ordering is computed once."""
+    else MUMPS LDL^T through petsc4py (measured per solve against SciPy's SuperLU: 1.2x faster at
+    756 unknowns, 3x at 2 808, 3.4-4.7x at 10 000, ~20x at 42 336), SuperLU (scipy spsolve) where
+    PETSc has no MUMPS or below ``mumps_from`` unknowns.  The ordering is computed once."""
 
     MAX_BAND = 64
-    MUMPS_FROM = 20000  # unknowns
+    MUMPS_FROM = 0  # unknowns
 
     def __init__(self, mumps_from=None):
         self.perm = None

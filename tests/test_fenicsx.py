@@ -157,6 +157,7 @@ def test_residual_tangent_energy_match_direct_at_random_state(form):
     assert any(not el.per_element for el in model.electrodes) and np.abs(model.B).max() > 0
     system = System(model, reduced=False)
     problem = PlateProblem(model, reduced=False)
+    assert "_basis" not in vars(model)  # the UFL problem did not build the direct Gauss-point basis (memory per rank)
     rng = np.random.default_rng(7)
     u = system.initial() + np.concatenate([0.01 * rng.standard_normal(system.nf), 50.0 * rng.standard_normal(model.num_phi)])
     lam = 0.7

@@ -8,8 +8,9 @@ OMP_NUM_THREADS=1) so that its peak memory (ru_maxrss, per rank) is its own.  Pr
 of the whole run (model, set-up, solve), of the solve alone, peak memory, Newton iterations, the
 largest relative difference of the point-A displacements over all load steps from the direct
 back end's and from the serial FEniCSx run's (parallel = serial to 1e-8), the fitted exponent of
-solve time vs unknowns.  The FEniCSx set-up time is split into the direct model build (every rank
-builds the whole model) and the rest.  ``--write-fields`` also writes the partitioned XDMF.
+solve time vs elements.  The FEniCSx set-up time is split into the direct model build (every rank
+builds the per-element laminate, load and support data of the whole mesh, not its Gauss-point
+basis) and the rest.  ``--write-fields`` also writes the partitioned XDMF.
 """
 
 from __future__ import annotations
@@ -190,7 +191,7 @@ def main(argv=None):
         exps[b] = fitted_exponent([r["elements"] for r in rs], [r["solve"] for r in rs])
     print("fitted exponent of solve time vs elements: " + ", ".join(f"{b} {p:.2f}" for b, p in exps.items()))
     print("(wall: the whole worker run; solve: load stepping + Newton; set-up: FEniCSx model + mesh + spaces + forms "
-          "+ DOF map; model: building the direct model alone, which every FEniCSx rank does for the whole mesh)")
+          "+ DOF map; model: building the direct model's element data alone, which every FEniCSx rank does for the whole mesh)")
     write_json(args.json, {"benchmark": "static_solve", "rows": rows, "exponent": exps})
     return rows
 

@@ -21,7 +21,8 @@ def scene(**analysis):
 def test_direct_default_and_iterative_choice():
     comm = MPI.COMM_WORLD
     direct = snes_options(comm, scene().analysis)
-    assert direct["pc_type"] == "lu" and direct["pc_factor_mat_solver_type"] == default_linear_solver(comm)
+    solver = default_linear_solver(comm)
+    assert direct["pc_type"] == ("cholesky" if solver == "mumps" else "lu") and direct["pc_factor_mat_solver_type"] == solver
     it = snes_options(comm, scene(linear_solver="iterative").analysis)
     assert it["ksp_type"] == "cg" and it["pc_type"] == "gamg" and "pc_factor_mat_solver_type" not in it
     user = snes_options(comm, scene().analysis, parse_petsc_options("-ksp_type gmres -pc_type ilu"))

@@ -184,15 +184,17 @@ def main(argv=None):
         if "fenicsx2" in got and "fenicsx1" in got and got["fenicsx2"]["vs_serial"] is None:  # 2 ranks ran first
             got["fenicsx2"]["vs_serial"] = max_rel_diff(got["fenicsx1"], got["fenicsx2"])
             print(f"{grid:>8} fenicsx2 vs serial: {got['fenicsx2']['vs_serial']:.1e}", flush=True)
-    exps = {}
+    exps, exps_it = {}, {}
     for b in backends:
         rs = [r for r in rows if r["backend"] == ("direct" if b == "direct" else "fenicsx") and
               (b == "direct" or r["ranks"] == int(b[-1]))]
         exps[b] = fitted_exponent([r["elements"] for r in rs], [r["solve"] for r in rs])
+        exps_it[b] = fitted_exponent([r["elements"] for r in rs], [r["solve"] / sum(r["newton_iterations"]) for r in rs])
     print("fitted exponent of solve time vs elements: " + ", ".join(f"{b} {p:.2f}" for b, p in exps.items()))
+    print("  per Newton iteration: " + ", ".join(f"{b} {p:.2f}" for b, p in exps_it.items()))
     print("(wall: the whole worker run; solve: load stepping + Newton; set-up: FEniCSx model + mesh + spaces + forms "
           "+ DOF map; model: building the direct model's element data alone, which every FEniCSx rank does for the whole mesh)")
-    write_json(args.json, {"benchmark": "static_solve", "rows": rows, "exponent": exps})
+    write_json(args.json, {"benchmark": "static_solve", "rows": rows, "exponent": exps, "exponent_per_iteration": exps_it})
     return rows
 
 

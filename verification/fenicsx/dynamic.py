@@ -38,7 +38,7 @@ from formulation import fem_compat as fc
 from formulation import ufl_plate as up
 from verification.direct.dynamic import REFACTOR_AFTER, DynamicError, Loads, alpha_parameters
 from verification.fenicsx.problem import unknown_numbering
-from verification.fenicsx.solve import snes_options
+from verification.fenicsx.solve import mark_symmetric, snes_options
 
 OPTIONS_PREFIX = "ancf_dyn_"
 
@@ -188,7 +188,7 @@ class DynamicProblem:
 
 class LinearSolver:
     """The static solver's KSP choice (verification.fenicsx.solve.snes_options without the SNES keys):
-    by default preonly + LU (MUMPS / SuperLU_dist / PETSc), refactored only when its operator is
+    by default preonly + LDL^T (MUMPS) or LU (SuperLU_dist / PETSc), refactored only when its operator is
     re-assembled, so the factorisation is kept across iterations and steps (modified Newton).
     ([analysis] linear_solver = "iterative" keeps the preconditioner instead; CG needs
     ``-ksp_type minres`` for sensor scenes, whose voltage block is indefinite.)"""
@@ -203,6 +203,7 @@ class LinearSolver:
         self.ksp.setFromOptions()
 
     def set_operator(self, A):
+        mark_symmetric(A)
         self.ksp.setOperators(A)
 
     def solve(self, b, x):

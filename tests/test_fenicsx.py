@@ -228,7 +228,7 @@ def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):
     """Too few Newton iterations allowed: both back ends record the same converged step, then fail with
     the same message; result.json is written without NaNs."""
     scene = load_scene(f"{SCENES}/case3b.toml", {"mesh": {"nx": 6, "ny": 1},
-                                                 "analysis": {"load_steps": 4, "max_iterations": 5, "max_cutbacks": 1}})
+                                                 "analysis": {"load_steps": 4, "max_iterations": 6, "max_cutbacks": 1}})
     rd, okd = run_direct(scene, progress=False)
     rf, okf = run_fenicsx(scene, out=tmp_path, progress=False)
     assert not okd and not okf

@@ -36,6 +36,7 @@ def measure(E, repeat, lam=1.0):
 
     from formulation.scene import load_scene
     from verification.direct.model import System, build_model
+    from verification.direct.static import roundoff_floor
     from verification.fenicsx.problem import PlateProblem
 
     nx, ny = GRIDS[E]
@@ -78,9 +79,9 @@ def measure(E, repeat, lam=1.0):
     Kd = Kd.tocsr()
     dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
     del PETSc
-    # the round-off floor of a residual in absolute coordinates: eps max|K| max|q| (static.at_roundoff);
-    # it grows like h^-2..h^-4 under refinement, so relative differences grow with it
-    floor = np.finfo(float).eps * abs(Kd).max() * np.abs(u[: system.nf]).max()
+    # the round-off floor of a residual in absolute coordinates (static.roundoff_floor); it grows
+    # under refinement, so relative differences grow with it
+    floor = roundoff_floor(Kd, u[: system.nf])
     return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
             "direct": {"residual": t_dr, "residual_tangent": t_drk},
             "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
@@ -141,10 +142,31 @@ class MumpsLDLT:
         self.close()
 
 
-def at_roundoff(R, K, q):
-    """True when max|R| <= 100 eps max|K| max|q|: the residual of absolute coordinates q cannot
-    be made smaller in floating point (element forces of size ~|K| |q| cancel in the sum)."""
-    return np.abs(R).max() <= 100 * np.finfo(float).eps * np.abs(K.data).max() * np.abs(q).max(initial=1.0)
+#: Newton is at round-off when max|R| <= ROUNDOFF_FACTOR * roundoff_floor and the energy norm stagnates
+ROUNDOFF_FACTOR = 10.0
+STAGNATION = 1e-2
+
+
+def roundoff_floor(K, q):
+    """eps max_i sum_j |K_ij| |q_j| over the coordinate rows and columns (q: the first len(q) unknowns).
+
+    The rounding of a residual in absolute coordinates: each element force is a sum of terms of
+    size |K||q| that cancel (eps_m = (r_x.r_x - 1) / 2 loses the digits of r_x ~ 1).  Measured on
+    case 3b at 96 x 48 and 192 x 96: max|R| stagnates at 0.3 of this value.  (The former bound
+    100 eps max|K| max|q| was 130-180 times larger and stopped Newton one iteration early, 4e-8 off.)
+    """
+    n = len(q)
+    absK = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
+    v = np.zeros(K.shape[0])
+    v[:n] = np.abs(q)
+    return float(np.finfo(float).eps * (absK @ v)[:n].max(initial=0.0))
+
+
+def at_roundoff(rmax, floor, energy, previous):
+    """True when Newton can gain nothing more: the residual max|R| = rmax is at most
+    ROUNDOFF_FACTOR * floor (:func:`roundoff_floor`) and the energy norm |du.R| has stopped falling
+    (more than STAGNATION times the previous iteration's; quadratic convergence falls far faster)."""
+    return previous is not None and energy > STAGNATION * previous and rmax <= ROUNDOFF_FACTOR * floor
 
 
 def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None):
@@ -156,7 +178,7 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None)
     small load the floor of the absolute coordinates stops the energy norm above tolerance * e0.
     In both cases the last update is applied, so the error left is of second order in it.
     """
-    e0 = None
+    e0 = previous = None
     nf = system.nf
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
@@ -174,12 +196,14 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None)
             raise FloatingPointError("singular tangent")
         energy = abs(float(du @ R))
         e0 = energy if e0 is None else e0
+        floor = roundoff_floor(K, u[:nf])
         u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if energy <= settings.tolerance * max(e0, e_floor) or at_roundoff(R, K, u[:nf]):
+        if energy <= settings.tolerance * max(e0, e_floor) or at_roundoff(np.abs(R).max(), floor, energy, previous):
             R, _ = system.residual(u, lam, tangent=False)
             return u, it, float(np.linalg.norm(R)), e0
+        previous = energy
     raise FloatingPointError(f"no convergence in {settings.max_iterations} iterations")
 
 

@@ -6,7 +6,8 @@ max_cutbacks times in a row), after a success it doubles back, never past the no
 does the Newton iterations (newtonls with the basic line search: a full Newton step, the default
 backtracking stalls on these problems) with the direct back end's convergence test, installed as
 SNES's convergence test: |du.R| <= tolerance * max(e0, e_floor), or the residual at its round-off
-floor (verification.direct.static.at_roundoff), so both back ends stop at the same iterate.
+floor with a stagnating energy norm (verification.direct.static.at_roundoff, the same floor estimate
+roundoff_floor), so both back ends stop at the same iterate.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
+
+from verification.direct.static import at_roundoff
 
 REASON = PETSc.SNES.ConvergedReason
 OPTIONS_PREFIX = "ancf_"
@@ -118,7 +121,7 @@ class NewtonSolver:
         self.e0, self.e_floor = None, 0.0
         self.calls = 0.0  # seconds in residual/tangent callbacks
         self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
-        self.kmax = 0.0
+        self.floor, self.previous = 0.0, None  # the round-off floor at the last tangent; the last |du.R|
         self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
         mark_symmetric(self.K)
         self.snes = PETSc.SNES().create(comm)
@@ -150,18 +153,20 @@ class NewtonSolver:
     def _tangent(self, snes, x, J, P):
         t0 = time.perf_counter()
         self.problem.tangent(x, self.lam, J)
-        ai, aj, av = J.getValuesCSR()
-        self.kmax = self.problem.comm.allreduce(float(np.abs(av).max(initial=0.0)), op=MPI.MAX)
+        self.floor = self._roundoff_floor(J, x)
         self.calls += time.perf_counter() - t0
 
-    def _at_roundoff(self, x):
-        """max|R| <= 100 eps max|K| max|q| (verification.direct.static.at_roundoff), R before the update."""
-        lo, hi = x.getOwnershipRange()
-        q = x.getArray(readonly=True)[: max(0, min(hi, self.problem.nf) - lo)]
-        comm = self.problem.comm
-        qmax = comm.allreduce(float(np.abs(q).max(initial=0.0)), op=MPI.MAX)
-        rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
-        return rmax <= 100 * np.finfo(float).eps * self.kmax * max(qmax, 1.0)
+    def _roundoff_floor(self, J, x):
+        """eps max_i sum_j |J_ij| |q_j| over the coordinate rows and columns
+        (verification.direct.static.roundoff_floor), from each rank's rows."""
+        nf, comm = self.problem.nf, self.problem.comm
+        q = np.abs(self.problem.gather(x))
+        q[nf:] = 0.0
+        ai, aj, av = J.getValuesCSR()
+        lo = J.getOwnershipRange()[0]
+        rows = np.repeat(np.arange(len(ai) - 1), np.diff(ai))
+        sums = np.bincount(rows, weights=np.abs(av) * q[aj], minlength=len(ai) - 1)[: max(0, nf - lo)]
+        return comm.allreduce(float(np.finfo(float).eps * sums.max(initial=0.0)), op=MPI.MAX)
 
     def _converged(self, snes, it, norms):
         fnorm = norms[2]
@@ -176,7 +181,9 @@ class NewtonSolver:
         rnorm = self.R_prev.norm()  # collective: on every rank, logged on rank 0
         if self.log:
             self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or self._at_roundoff(snes.getSolution()):
+        rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
+        previous, self.previous = self.previous, energy
+        if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or at_roundoff(rmax, self.floor, energy, previous):
             return REASON.CONVERGED_FNORM_RELATIVE
         if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
             return REASON.CONVERGED_FNORM_ABS
@@ -185,7 +192,7 @@ class NewtonSolver:
     # ------------------------------------------------------------------ one load step
     def solve(self, x, lam):
         """Newton at load factor lam from x (updated in place): (iterations, |R|, e0) or raises FloatingPointError."""
-        self.lam, self.e0 = lam, None
+        self.lam, self.e0, self.previous = lam, None, None
         t0, c0 = time.perf_counter(), self.calls
         try:
             self.snes.solve(None, x)

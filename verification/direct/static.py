@@ -139,7 +139,10 @@ class MumpsLDLT:
             self.A = None
 
     def __del__(self):
-        self.close()
+        from petsc4py import PETSc
+
+        if not PETSc.Sys.isFinalized():  # at interpreter exit PETSc may be gone first
+            self.close()
 
 
 #: Newton is at round-off when max|R| <= ROUNDOFF_FACTOR * roundoff_floor and the energy norm stagnates

@@ -10,6 +10,7 @@ voltages mix consistently).
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 from dataclasses import dataclass, field
@@ -165,11 +166,12 @@ def roundoff_floor(K, q):
     return float(np.finfo(float).eps * (absK @ v)[:n].max(initial=0.0))
 
 
-def at_roundoff(rmax, floor, energy, previous):
-    """True when Newton can gain nothing more: the residual max|R| = rmax is at most
-    ROUNDOFF_FACTOR * floor (:func:`roundoff_floor`) and the energy norm |du.R| has stopped falling
-    (more than STAGNATION times the previous iteration's; quadratic convergence falls far faster)."""
-    return previous is not None and energy > STAGNATION * previous and rmax <= ROUNDOFF_FACTOR * floor
+def at_roundoff(rmax, energy, previous, floor):
+    """True when Newton can gain nothing more: the energy norm |du.R| has stopped falling (more than
+    STAGNATION times the previous iteration's; quadratic convergence falls far faster) and the residual
+    max|R| = rmax is at most ROUNDOFF_FACTOR * floor().  ``floor`` computes :func:`roundoff_floor` (or
+    its parallel twin); it is called only once the energy norm stagnates, off the usual Newton path."""
+    return previous is not None and energy > STAGNATION * previous and rmax <= ROUNDOFF_FACTOR * floor()
 
 
 def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None):
@@ -199,11 +201,11 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None)
             raise FloatingPointError("singular tangent")
         energy = abs(float(du @ R))
         e0 = energy if e0 is None else e0
-        floor = roundoff_floor(K, u[:nf])
+        q = u[:nf]
         u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if energy <= settings.tolerance * max(e0, e_floor) or at_roundoff(np.abs(R).max(), floor, energy, previous):
+        if energy <= settings.tolerance * max(e0, e_floor) or at_roundoff(np.abs(R).max(), energy, previous, functools.partial(roundoff_floor, K, q)):
             R, _ = system.residual(u, lam, tangent=False)
             return u, it, float(np.linalg.norm(R)), e0
         previous = energy

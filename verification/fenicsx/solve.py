@@ -121,7 +121,7 @@ class NewtonSolver:
         self.e0, self.e_floor = None, 0.0
         self.calls = 0.0  # seconds in residual/tangent callbacks
         self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
-        self.floor, self.previous = 0.0, None  # the round-off floor at the last tangent; the last |du.R|
+        self.previous = None  # the last iteration's |du.R|
         self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
         mark_symmetric(self.K)
         self.snes = PETSc.SNES().create(comm)
@@ -153,17 +153,17 @@ class NewtonSolver:
     def _tangent(self, snes, x, J, P):
         t0 = time.perf_counter()
         self.problem.tangent(x, self.lam, J)
-        self.floor = self._roundoff_floor(J, x)
         self.calls += time.perf_counter() - t0
 
-    def _roundoff_floor(self, J, x):
-        """eps max_i sum_j |J_ij| |q_j| over the coordinate rows and columns
-        (verification.direct.static.roundoff_floor), from each rank's rows."""
+    def _roundoff_floor(self, snes):
+        """eps max_i sum_j |K_ij| |q_j| over the coordinate rows and columns
+        (verification.direct.static.roundoff_floor) at the iterate before the last update, x + Y
+        (SNES stepped x <- x - Y); K is still the tangent there.  From each rank's rows."""
         nf, comm = self.problem.nf, self.problem.comm
-        q = np.abs(self.problem.gather(x))
+        q = np.abs(self.problem.gather(snes.getSolution()) + self.problem.gather(snes.getSolutionUpdate()))
         q[nf:] = 0.0
-        ai, aj, av = J.getValuesCSR()
-        lo = J.getOwnershipRange()[0]
+        ai, aj, av = self.K.getValuesCSR()
+        lo = self.K.getOwnershipRange()[0]
         rows = np.repeat(np.arange(len(ai) - 1), np.diff(ai))
         sums = np.bincount(rows, weights=np.abs(av) * q[aj], minlength=len(ai) - 1)[: max(0, nf - lo)]
         return comm.allreduce(float(np.finfo(float).eps * sums.max(initial=0.0)), op=MPI.MAX)
@@ -183,7 +183,7 @@ class NewtonSolver:
             self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
         rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
         previous, self.previous = self.previous, energy
-        if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or at_roundoff(rmax, self.floor, energy, previous):
+        if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or at_roundoff(rmax, energy, previous, lambda: self._roundoff_floor(snes)):
             return REASON.CONVERGED_FNORM_RELATIVE
         if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
             return REASON.CONVERGED_FNORM_ABS

@@ -12,7 +12,7 @@ setup:
 	@bash tools/setup.sh
 
 demo: setup
-	$(PY) -m verification.case1 --out results/case1
+	$(PY) -m verification.paper.case1 --out results/case1
 
 test: setup
 	$(PY) -m verification --quick --out results/verification-quick
@@ -22,8 +22,8 @@ lint: setup
 	.venv/bin/ruff check formulation meshes verification tests
 
 bench: setup
-	$(PY) -m verification.bench_case1
-	$(PY) -m verification.bench_kernels
+	$(PY) -m verification.bench.case1
+	$(PY) -m verification.bench.kernels
 
 verify: setup
 	$(PY) -m verification --out reports

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from formulation.scene import EDGES, SceneError
+from formulation.physics.scene import EDGES, SceneError
 from meshes.structured import Mesh
 
 PLATE = "plate"

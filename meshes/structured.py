@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from formulation.scene import SceneError
+from formulation.physics.scene import SceneError
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Small scene dicts for the tests (validated by formulation.scene.parse_scene like any file)."""
+"""Small scene dicts for the tests (validated by formulation.physics.scene.parse_scene like any file)."""
 
 import copy
 

@@ -13,8 +13,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from formulation.scene import parse_scene
-from verification.analytic import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
+from formulation.physics.scene import parse_scene
+from verification.analytic.references import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
+from verification.paper import SCENES
 
 
 @dataclass
@@ -60,7 +61,7 @@ def check(quick=False):
 def _run(scene, backend="direct"):
     """Solve a scene with one back end; (result, wall seconds); a failed solve raises."""
     if backend == "fenicsx":
-        from verification.fenicsx import run_fenicsx as runner
+        from formulation.fenicsx import run_fenicsx as runner
     else:
         from verification.direct.run import run_direct as runner
 
@@ -119,7 +120,7 @@ def free_curvature(scene):
 # --------------------------------------------------------------------------- the checks
 @check(quick=True)
 def case1_vs_abaqus():
-    from verification import case1
+    from verification.paper import case1
 
     out = []
     tips = {}
@@ -152,7 +153,7 @@ def _elastica(alphas, nx):
         d = res["steps"][-1]["points"][0]["displacement"]
         tol = 2e-3 if nx < 32 else 2e-4
         out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip deflection w/L", d[2], z,
-                         "Euler elastica (Bisshopp-Drucker), shooting in verification.analytic", tol, wall=wall,
+                         "Euler elastica (Bisshopp-Drucker), shooting in verification.analytic.references", tol, wall=wall,
                          extra={"newton_iterations": sum(res["solver"]["newton_iterations"])}))
         out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip x/L", 1.0 + d[0], x,
                          "Euler elastica (Bisshopp-Drucker)", tol, wall=0.0))
@@ -267,7 +268,7 @@ def corner_plate_scene(nx=6, ny=4, force=-20.0):
 @check(quick=True)
 def exudyn_peer():
     """Exudyn's ObjectANCFThinPlate on the same meshes and nodal loads (optional extra)."""
-    from verification import peer_exudyn
+    from verification.peers import exudyn as peer_exudyn
 
     if not peer_exudyn.available():
         raise SkipCheck("Exudyn is not installed (optional extra: pip install exudyn; no wheel for every Python)")
@@ -285,8 +286,8 @@ def exudyn_peer():
 
 
 def load_case1():
-    from formulation.scene import load_scene
-    from verification import case1
+    from formulation.physics.scene import load_scene
+    from verification.paper import case1
 
     return load_scene(case1.SCENE)
 
@@ -312,11 +313,10 @@ def agreement_checks(cases):
 
 
 def _scene_file(case, **over):
-    from pathlib import Path
 
-    from formulation.scene import load_scene
+    from formulation.physics.scene import load_scene
 
-    return load_scene(Path(__file__).parent / "scenes" / f"{case}.toml", over or None)
+    return load_scene(SCENES / f"{case}.toml", over or None)
 
 
 @check(quick=True)

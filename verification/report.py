@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from verification import checks as checks_mod
-from verification import studies
+from verification.studies import stability as studies
 
 
 def _fmt(v):
@@ -70,7 +70,7 @@ def plot_work_precision(rows, path):
 
 def paper_figures(out, log):
     """The counterparts of the paper's figures (direct back end): PNGs in ``out``, their names returned."""
-    from verification import case1, figures
+    from verification.paper import case1, figures
 
     out.mkdir(parents=True, exist_ok=True)
     made = []
@@ -131,7 +131,7 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=(), skipp
     if figures:
         lines += ["", "## The paper's figures (direct back end)", ""]
         lines += [f"- {title}: `{png}`" for title, png in figures]
-        lines += ["- Figs. 13-14 (case 4 dynamics): `python -m verification.case4 --out DIR` (1000 time steps; see README)."]
+        lines += ["- Figs. 13-14 (case 4 dynamics): `python -m verification.paper.case4 --out DIR` (1000 time steps; see README)."]
     out.mkdir(parents=True, exist_ok=True)
     (out / "verification.md").write_text("\n".join(lines) + "\n")
     (out / "verification.json").write_text(json.dumps(

@@ -19,7 +19,7 @@ import numpy as np
 
 from verification.bench import best_of, fitted_exponent, header, write_json
 
-SCENE = "verification/scenes/case3b.toml"
+SCENE = "verification/paper/scenes/case3b.toml"
 GRIDS = {96: (12, 8), 288: (24, 12), 1008: (36, 28), 4608: (96, 48), 10080: (120, 84), 101376: (384, 264)}
 
 
@@ -34,10 +34,10 @@ def measure(E, repeat, lam=1.0):
     from dolfinx import fem
     from petsc4py import PETSc
 
-    from formulation.scene import load_scene
+    from formulation.fenicsx.problem import PlateProblem
+    from formulation.physics.scene import load_scene
     from verification.direct.model import System, build_model
     from verification.direct.static import roundoff_floor
-    from verification.fenicsx.problem import PlateProblem
 
     nx, ny = GRIDS[E]
     model = build_model(load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}}))

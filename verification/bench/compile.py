@@ -3,7 +3,7 @@
     python -m verification.bench.compile [--quick] [--forms exact,simplified,linear] [--json FILE]
 
 Cold: FFCx code generation + C compilation into a new cache directory (``jit_options`` cache_dir,
-see formulation.fem_compat.compile_form); warm: the same forms again from that directory, in the
+see formulation.fenicsx.fem_compat.compile_form); warm: the same forms again from that directory, in the
 same process (what every later run pays).  Also checks that the warm compile wrote nothing to the
 cache (a cache hit) and that both give the same residual.
 """
@@ -21,11 +21,11 @@ from verification.bench import header, write_json
 
 def compile_once(form, cache_dir):
     """(residual seconds, tangent seconds, |R| at a deformed state) of one curvature form, a 2-element mesh."""
-    from formulation.scene import load_scene
+    from formulation.fenicsx.problem import PlateProblem
+    from formulation.physics.scene import load_scene
     from verification.direct.model import build_model
-    from verification.fenicsx.problem import PlateProblem
 
-    scene = load_scene("verification/scenes/case1.toml", {"mesh": {"nx": 2}, "analysis": {"curvature": form}})
+    scene = load_scene("verification/paper/scenes/case1.toml", {"mesh": {"nx": 2}, "analysis": {"curvature": form}})
     problem = PlateProblem(build_model(scene), jit_options={"cache_dir": str(cache_dir)})
     u = problem.initial()
     u.setArray(u.getArray() + 1e-3 * np.random.default_rng(0).standard_normal(u.getLocalSize()))

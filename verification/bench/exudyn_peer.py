@@ -3,7 +3,7 @@
     python -m verification.bench.exudyn_peer [--quick] [--grids 48x1,64x16] [--load-steps 10] [--repeat 1] [--json FILE]
 
 Case 1 (steel cantilever, two 15 N tip forces, Gauss 5 x 5) meshed nx x ny, the same number of load
-steps in both; Exudyn's Newton tolerance as in verification.peer_exudyn (relative 1e-10), the direct
+steps in both; Exudyn's Newton tolerance as in verification.peers.exudyn (relative 1e-10), the direct
 back end's the scene's (energy norm 1e-16, i.e. to round-off).  Wall time of the static solves
 (model set-up included in both, the direct back end's Numba compilation excluded by a warm-up), the
 ratio, and the relative difference of the tip displacement (discretisation level: the curvature
@@ -18,11 +18,11 @@ import numpy as np
 
 from verification.bench import best_of, header, write_json
 
-SCENE = "verification/scenes/case1.toml"
+SCENE = "verification/paper/scenes/case1.toml"
 
 
 def scene_of(nx, ny, load_steps):
-    from formulation.scene import load_scene
+    from formulation.physics.scene import load_scene
 
     return load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}, "analysis": {"load_steps": load_steps}})
 
@@ -37,7 +37,7 @@ def direct_tip(scene):
 
 
 def main(argv=None):
-    from verification import peer_exudyn
+    from verification.peers import exudyn as peer_exudyn
 
     ap = argparse.ArgumentParser(prog="python -m verification.bench.exudyn_peer", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="8 x 1 and 8 x 2, 2 load steps")

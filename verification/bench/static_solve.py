@@ -29,11 +29,11 @@ import numpy as np
 
 from verification.bench import fitted_exponent, header, peak_rss_mb, write_json
 
-SCENE = "verification/scenes/case3b.toml"
+SCENE = "verification/paper/scenes/case3b.toml"
 
 
 def scene_of(nx, ny, load_steps=None):
-    from formulation.scene import load_scene
+    from formulation.physics.scene import load_scene
 
     over = {"mesh": {"nx": nx, "ny": ny}}
     if load_steps:
@@ -51,7 +51,7 @@ def warm_up(backend):
     else:
         from mpi4py import MPI
 
-        from verification.fenicsx.run import run_fenicsx
+        from formulation.fenicsx.run import run_fenicsx
 
         run_fenicsx(tiny, progress=False, comm=MPI.COMM_WORLD)
 
@@ -76,8 +76,8 @@ def worker(args):
     else:
         from mpi4py import MPI
 
+        from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
         from verification.direct.model import build_model
-        from verification.fenicsx.run import parse_petsc_options, run_fenicsx
 
         comm = MPI.COMM_WORLD
         build_model(scene)

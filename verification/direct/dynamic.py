@@ -4,7 +4,7 @@
 
 M is the constant ANCF mass matrix (layer densities through the thickness), C = alpha M + beta K0
 optional Rayleigh damping (K0 the tangent in the reference state), Pi includes the external work
-of the forces F(t) and the actuator voltages V(t) (histories, :mod:`formulation.histories`).
+of the forces F(t) and the actuator voltages V(t) (histories, :mod:`formulation.physics.histories`).
 Sensor voltages have no inertia: their equation is algebraic.  Generalized alpha, with the one
 parameter rho_inf in [0, 1] (rho_inf = 1: no numerical dissipation, the trapezoidal rule):
 

@@ -26,7 +26,7 @@ values; the formulas are those of :mod:`verification.direct.kinematics`):
   second-derivative columns;
 * psi and its resultants N, M; dpsi/dg = J^T (N, M);
 * H = d2psi/dg2 = J^T C J + N.d2eps + M.d2kappa with C = [[A, -B], [-B, D]] (A, B, D symmetric,
-  as :func:`formulation.laminate.laminate_abd` makes them).  By the structure of J the
+  as :func:`formulation.physics.laminate.laminate_abd` makes them).  By the structure of J the
   (a_k, a_l) blocks are C_kl zeta_k zeta_l nn nn^T and the (r_x r_y, a_k) blocks
   (C J6)_k zeta_k nn^T; M.d2kappa adds a 6 x 6 block on (r_x, r_y) and 6 x 3 blocks on
   (r_x r_y, a_k) only (the (a_k, a_l) blocks of d2kappa vanish);
@@ -50,7 +50,7 @@ from functools import partial
 
 import numpy as np
 
-from formulation.laminate import M_VOIGT
+from formulation.physics.laminate import M_VOIGT
 
 try:
     import numba

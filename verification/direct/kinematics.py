@@ -150,7 +150,7 @@ def psi(eps, kap, A, B, D, n_e, m_e):
     """Enthalpy density per unit area, without the pure electric term, and its resultants.
 
     psi = 1/2 eps.A eps - eps.B kappa + 1/2 kappa.D kappa - eps.N_E + kappa.M_E, with N_E, M_E the
-    piezo resultants of all voltages (see :func:`formulation.laminate.piezo_resultants`).
+    piezo resultants of all voltages (see :func:`formulation.physics.laminate.piezo_resultants`).
     Returns psi, N = dpsi/deps = A eps - B kappa - N_E, M = dpsi/dkappa = D kappa - B eps + M_E.
     """
     Ae = np.einsum("...ij,...j->...i", A, eps)

@@ -1,7 +1,7 @@
 """The direct ANCF model: element data from a scene, element kernels, sparse assembly.
 
 Layers of the maths, as in scikit-fem: mesh (:mod:`meshes.structured`) -> element
-(:mod:`formulation.shape`) -> basis at Gauss points (``Model.dN``) -> energy density
+(:mod:`formulation.physics.shape`) -> basis at Gauss points (``Model.dN``) -> energy density
 (:mod:`verification.direct.kinematics`) -> element vectors/matrices (:func:`element_kernels`) ->
 assembly (:class:`Assembler`).
 
@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from formulation import shape
-from formulation.laminate import M_VOIGT, field_sign, piezo_resultants
+from formulation.physics import shape
+from formulation.physics.laminate import M_VOIGT, field_sign, piezo_resultants
 from meshes import element_patches, mesh_for_scene
 from verification.direct import kernels_numba
 from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi

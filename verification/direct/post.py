@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from formulation import shape
+from formulation.physics import shape
 
 
 def point_displacement(model, q, at):

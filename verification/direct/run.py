@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
+from formulation.results import dynamic_result_dict, history_entry, result_dict, write_csv, write_json, write_time_series, write_vtu
 from verification.direct.dynamic import DynamicError, Loads, solve_dynamic
 from verification.direct.model import build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
 from verification.direct.static import SolveError, solve_static
-from verification.results import dynamic_result_dict, history_entry, result_dict, write_csv, write_json, write_time_series, write_vtu
 
 
 def result_of(scene, res):

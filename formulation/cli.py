@@ -1,0 +1,142 @@
+"""``ancf-plate``: run and check scene files.
+
+    ancf-plate run SCENE.toml [--backend direct|fenicsx] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
+    ancf-plate check SCENE.toml
+    ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
+    ancf-plate verify [--quick] [--out reports]   (same as python -m verification)
+
+Exit status: 0 success, 1 a solve that did not converge (last converged step saved), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from formulation.physics.scene import SceneError, load_scene
+
+BACKENDS = ("direct", "fenicsx")
+
+
+def _describe(scene):
+    """What the scene contains and what the solve will build."""
+    from meshes import element_patches, mesh_for_scene
+
+    mesh = mesh_for_scene(scene)
+    cover = element_patches(mesh, scene.patches)
+    kind = f"structured mesh {scene.mesh.nx} x {scene.mesh.ny}" if scene.mesh.mesher == "structured" else "gmsh mesh"
+    lines = [f"scene: {scene.title}", f"  plate {scene.length:g} m x {scene.width:g} m, "
+             f"{kind} = {mesh.num_elements} elements, {mesh.num_nodes} nodes"]
+    for name, m in scene.materials.items():
+        piezo = f", e31 = {m.e31:g} C/m^2, permittivity = {m.permittivity:g} F/m" if m.is_piezo else ""
+        rho = f", density = {m.density:g} kg/m^3" if m.density is not None else ", no density"
+        lines.append(f"  material {name}: E = {m.youngs_modulus:g} Pa, nu = {m.poisson_ratio:g}{rho}{piezo}")
+    lines.append(f"  base layer: {scene.base.material}, {scene.base.thickness:g} m")
+    n_plain = sum(1 for c in cover if not c)
+    lines.append(f"  elements: {n_plain} plain single-layer, {len(cover) - n_plain} laminated")
+    for c in sorted(set(cover)):
+        if not c:
+            continue
+        sec = scene.section_of(c)
+        desc = ", ".join(f"{lay.role} {lay.thickness:g} m at z in [{lay.z0:g}, {lay.z1:g}]" for lay in sec.layers[1:])
+        bnorm = abs(sec.B).max() / max(abs(sec.A).max(), 1e-300)
+        lines.append(f"    stack {'+'.join(c)} ({cover.count(c)} elements): {desc}; "
+                     f"max|B|/max|A| = {bnorm:.2e} m{' (symmetric: B = 0)' if bnorm < 1e-12 else ''}")
+    n_sensor_el = sum(len(scene.section_of(c).sensors) for c in cover if c)
+    n_act = sum(len(scene.section_of(c).actuators) for c in cover if c)
+    lines.append("  solve contains:")
+    lines.append(f"    mechanical unknowns: 9 per node ({9 * mesh.num_nodes} coordinates before supports)")
+    if scene.has_piezo:
+        lines.append(f"    actuator layers on {n_act} element(s), voltages prescribed, ramped with the load factor")
+    if scene.has_sensors:
+        n_phi = 0
+        for p in scene.patches:
+            for lay in p.top + p.bottom:
+                if lay.role == "sensor":
+                    n_phi += sum(p.name in c for c in cover) if lay.electrode == "element" else 1
+        lines.append(f"    electric unknowns: {n_phi} sensor voltage(s) ({n_sensor_el} sensor layer-elements)")
+    else:
+        lines.append("    electric unknowns: none (no sensor layers)")
+    if not scene.has_piezo:
+        lines.append("    piezo terms: none (no piezo layers)")
+    lines.append(f"    mass matrix: {'none (static)' if scene.analysis.kind == 'static' else 'yes'}")
+    a = scene.analysis
+    lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {a.load_steps} load steps, "
+                 f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}")
+    lines.append(f"  supports: clamped {list(scene.clamped)}, pinned {list(scene.pinned)}")
+    for ld in scene.point_loads:
+        lines.append(f"  point load {ld.force} N at {ld.at}")
+    for p in scene.outputs:
+        lines.append(f"  output point {p.name} at {p.at}")
+    return lines
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="ancf-plate", description="ANCF piezoelectric laminated plate solver")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="solve a scene")
+    run.add_argument("scene")
+    run.add_argument("--backend", choices=BACKENDS, default="direct")
+    run.add_argument("--out", default=None, help="directory for result.json and plate.vtu")
+    run.add_argument("--curvature", choices=("exact", "simplified", "linear"), default=None,
+                     help="override [analysis] curvature")
+    run.add_argument("--quiet", action="store_true", help="no per-step progress")
+    run.add_argument("--petsc-options", default=None, help="fenicsx backend: PETSc options, e.g. '-ksp_type gmres'")
+    chk = sub.add_parser("check", help="validate a scene and describe the solve")
+    chk.add_argument("scene")
+    msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
+    msh.add_argument("scene")
+    msh.add_argument("-o", "--output", default="mesh.msh", help="gmsh file (.msh); .vtu and .png are written beside it")
+    ver = sub.add_parser("verify", help="run the verification checks and studies, write reports/verification.md")
+    ver.add_argument("--quick", action="store_true", help="the CI subset")
+    ver.add_argument("--out", default="reports")
+    args = parser.parse_args(argv)
+    if args.command == "verify":
+        from verification.report import main as verify_main
+        return verify_main((["--quick"] if args.quick else []) + ["--out", args.out])
+
+    try:
+        overrides = {"analysis": {"curvature": args.curvature}} if getattr(args, "curvature", None) else None
+        scene = load_scene(args.scene, overrides)
+        if args.command == "check":
+            print("\n".join(_describe(scene)))
+            return 0
+        if args.command == "mesh":
+            from meshes.gmsh_mesh import write_mesh_files
+            mesh, paths = write_mesh_files(scene, args.output)
+            print(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes; wrote {', '.join(map(str, paths))}")
+            return 0
+        from meshes import mesh_for_scene
+        mesh_for_scene(scene)  # mesh-dependent checks before any work
+    except SceneError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+    from formulation.results import summary_lines
+    from verification.direct.run import run_direct
+
+    if args.backend == "fenicsx":
+        from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
+        try:
+            result, ok = run_fenicsx(scene, out=args.out, progress=not args.quiet,
+                                     petsc_options=parse_petsc_options(args.petsc_options))
+        except SceneError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        from mpi4py import MPI
+        if MPI.COMM_WORLD.rank:  # under mpirun only rank 0 reports
+            return 0 if ok else 1
+    else:
+        result, ok = run_direct(scene, out=args.out, progress=not args.quiet)
+    print("\n".join(summary_lines(result)))
+    if args.out:
+        fields = "plate.xdmf" if args.backend == "fenicsx" else "plate.vtu"
+        print(f"  wrote {args.out}/result.json" + (f" and {fields}" if result["steps"] else ""))
+    if not ok:
+        print(f"error: {result['solver']['message']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

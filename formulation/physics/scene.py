@@ -1,0 +1,560 @@
+"""Scene files (TOML): one file, one simulation.  Parsed into plain frozen dataclasses.
+
+Every error is a :class:`SceneError` whose message starts with the offending key path, e.g.
+``patches[0].top.thickness: must be > 0, got -0.0003``.  Nothing here knows about a mesh or a
+solver back end; :mod:`meshes` checks what depends on the mesh (patches on element edges).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from formulation.physics.histories import CONSTANT, parse_history
+from formulation.physics.laminate import make_section, place_layers
+
+CURVATURE_FORMS = ("exact", "simplified", "linear")
+EDGES = ("x=0", "x=L", "y=0", "y=W")
+ROLES = ("passive", "actuator", "sensor")
+ELECTRODES = ("element", "patch")
+FIELD_CONVENTIONS = ("E3=-V/h", "E3=+V/h")
+
+
+class SceneError(ValueError):
+    """A scene file problem: the message names the key and what is wrong."""
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    youngs_modulus: float
+    poisson_ratio: float
+    density: float | None = None
+    e31: float | None = None
+    permittivity: float | None = None
+
+    @property
+    def is_piezo(self):
+        return self.e31 is not None and self.permittivity is not None
+
+
+@dataclass(frozen=True)
+class Layer:
+    material: str
+    thickness: float
+    role: str = "passive"
+    voltage: float = 0.0
+    electrode: str = "element"
+    history: str = "constant"  # actuators: time history of the voltage (dynamic analyses)
+
+
+@dataclass(frozen=True)
+class Patch:
+    name: str
+    x: tuple
+    y: tuple
+    top: tuple = ()  # layers, innermost first
+    bottom: tuple = ()
+
+    def contains(self, x, y, tol=0.0):
+        return self.x[0] - tol <= x <= self.x[1] + tol and self.y[0] - tol <= y <= self.y[1] + tol
+
+
+@dataclass(frozen=True)
+class PointLoad:
+    at: tuple
+    force: tuple
+    history: str = "constant"  # time history of the force (dynamic analyses)
+
+
+@dataclass(frozen=True)
+class OutputPoint:
+    name: str
+    at: tuple
+
+
+@dataclass(frozen=True)
+class Analysis:
+    kind: str = "static"
+    curvature: str = "exact"
+    load_steps: int = 10
+    quadrature: int = 5
+    field_convention: str = "E3=-V/h"
+    max_iterations: int = 25
+    tolerance: float = 1e-16  # on the energy norm |du.R|, relative to the step's first one
+    max_cutbacks: int = 12
+    linear_solver: str = "direct"  # fenicsx backend: "direct" (MUMPS / LU) or "iterative" (GMRES + block Jacobi ILU)
+    # dynamic analyses (kind = "dynamic")
+    end_time: float = 0.0
+    time_step: float = 0.0
+    rho_inf: float = 1.0  # generalized-alpha spectral radius at infinite frequency (1 = no dissipation)
+    output_interval: float = 0.0  # 0: every step
+    adaptive: bool = False
+    error_tolerance: float = 1e-3  # adaptive: local error estimate relative to the step's displacement
+    min_time_step: float = 0.0  # 0: time_step / 2^max_cutbacks
+    initial: str = "rest"  # "rest" | "static" (static equilibrium under the loads at t = 0)
+    rayleigh_alpha: float = 0.0  # C = alpha M + beta K0
+    rayleigh_beta: float = 0.0
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """[mesh]: "structured" needs nx, ny; "gmsh" takes a target size or nx, ny (size L/nx, W/ny)."""
+
+    nx: int | None
+    ny: int | None
+    mesher: str = "structured"
+    size: float | None = None  # gmsh: target element size (m) at x = 0, y = 0
+    grading: tuple = (1.0, 1.0)  # gmsh: target size at x = L (y = W) over that at x = 0 (y = 0)
+    snap_points: bool = True  # gmsh: loads and output points become mesh nodes
+    sliver_fraction: float = 0.1  # gmsh: refuse grid-line gaps below this fraction of the target size
+
+    def target_sizes(self, length, width):
+        """(hx, hy): target element sizes at x = 0 and y = 0 (gmsh)."""
+        if self.size is not None:
+            return self.size, self.size
+        return _graded_start(length, self.nx, self.grading[0]), _graded_start(width, self.ny, self.grading[1])
+
+
+def _graded_start(length, n, g):
+    """Start size h0 of h(x) = h0 g^(x/length) with int_0^length dx/h = n."""
+    return length / n if g == 1.0 else length * (1.0 - 1.0 / g) / (math.log(g) * n)
+
+
+@dataclass(frozen=True)
+class Scene:
+    title: str
+    length: float
+    width: float
+    materials: dict
+    base: Layer
+    patches: tuple
+    mesh: MeshSpec
+    clamped: tuple
+    pinned: tuple
+    point_loads: tuple
+    analysis: Analysis
+    outputs: tuple
+    histories: dict = field(default_factory=dict)
+    path: str = ""
+    raw: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def has_piezo(self):
+        return any(lay.role in ("actuator", "sensor") for p in self.patches for lay in p.top + p.bottom)
+
+    @property
+    def has_sensors(self):
+        return any(lay.role == "sensor" for p in self.patches for lay in p.top + p.bottom)
+
+    def history(self, name):
+        """The History called ``name`` ("constant" is always defined)."""
+        return self.histories.get(name, CONSTANT)
+
+    def layer_dicts(self, layers, patch, side):
+        """Layer descriptions for :func:`formulation.physics.laminate.place_layers`."""
+        out = []
+        for k, lay in enumerate(layers):
+            mat = self.materials[lay.material]
+            out.append(
+                dict(
+                    name=f"{patch}/{side}/{k}" if patch else "base",
+                    role=lay.role if patch else "base",
+                    thickness=lay.thickness,
+                    youngs_modulus=mat.youngs_modulus,
+                    poisson_ratio=mat.poisson_ratio,
+                    density=mat.density,
+                    e31=(mat.e31 or 0.0) if lay.role in ("actuator", "sensor") else 0.0,
+                    permittivity=(mat.permittivity or 0.0) if lay.role in ("actuator", "sensor") else 0.0,
+                    voltage=lay.voltage,
+                    electrode=lay.electrode,
+                    history=lay.history,
+                    patch=patch,
+                )
+            )
+        return out
+
+    def section_of(self, patch_names):
+        """Section constants of the stack at a point covered by the named patches."""
+        base = self.layer_dicts((self.base,), "", "base")[0]
+        top, bottom = [], []
+        for p in self.patches:
+            if p.name in patch_names:
+                top += self.layer_dicts(p.top, p.name, "top")
+                bottom += self.layer_dicts(p.bottom, p.name, "bottom")
+        return make_section(place_layers(base, top, bottom))
+
+
+# --------------------------------------------------------------------------- validation helpers
+def _check_keys(table, allowed, where, required=()):
+    if not isinstance(table, dict):
+        raise SceneError(f"{where}: must be a table, got {type(table).__name__}")
+    for key in table:
+        if key not in allowed:
+            raise SceneError(f"{_join(where, key)}: unknown key (allowed: {', '.join(allowed)})")
+    for key in required:
+        if key not in table:
+            raise SceneError(f"{_join(where, key)}: missing")
+
+
+def _join(where, key):
+    return f"{where}.{key}" if where else key
+
+
+def _number(table, key, where, *, positive=False, default=None, required=True):
+    if key not in table:
+        if required and default is None:
+            raise SceneError(f"{_join(where, key)}: missing")
+        return default
+    val = table[key]
+    if isinstance(val, bool) or not isinstance(val, (int, float)):
+        raise SceneError(f"{_join(where, key)}: must be a number, got {val!r}")
+    val = float(val)
+    if not math.isfinite(val):
+        raise SceneError(f"{_join(where, key)}: must be finite, got {val}")
+    if positive and val <= 0:
+        raise SceneError(f"{_join(where, key)}: must be > 0, got {val:g}")
+    return val
+
+
+def _integer(table, key, where, default, minimum=1):
+    val = table.get(key, default)
+    if isinstance(val, bool) or not isinstance(val, int):
+        raise SceneError(f"{_join(where, key)}: must be an integer, got {val!r}")
+    if val < minimum:
+        raise SceneError(f"{_join(where, key)}: must be >= {minimum}, got {val}")
+    return val
+
+
+def _choice(table, key, where, choices, default):
+    val = table.get(key, default)
+    if val not in choices:
+        raise SceneError(f"{_join(where, key)}: must be one of {', '.join(map(repr, choices))}, got {val!r}")
+    return val
+
+
+def _vector(table, key, where, n):
+    val = table.get(key)
+    if val is None:
+        raise SceneError(f"{_join(where, key)}: missing")
+    if not isinstance(val, list) or len(val) != n or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in val):
+        raise SceneError(f"{_join(where, key)}: must be a list of {n} numbers, got {val!r}")
+    if not all(math.isfinite(v) for v in val):
+        raise SceneError(f"{_join(where, key)}: must be finite, got {val!r}")
+    return tuple(float(v) for v in val)
+
+
+def _interval(table, key, where, lo, hi):
+    a, b = _vector(table, key, where, 2)
+    tol = 1e-12 * (hi - lo)
+    if not b > a:
+        raise SceneError(f"{_join(where, key)}: must be increasing with positive width, got [{a:g}, {b:g}]")
+    if a < lo - tol or b > hi + tol:
+        raise SceneError(f"{_join(where, key)}: [{a:g}, {b:g}] lies outside the plate [{lo:g}, {hi:g}]")
+    return (max(a, lo), min(b, hi))
+
+
+def _point_on_plate(table, key, where, length, width):
+    x, y = _vector(table, key, where, 2)
+    tol = 1e-12 * max(length, width)
+    if not (-tol <= x <= length + tol and -tol <= y <= width + tol):
+        raise SceneError(f"{_join(where, key)}: point ({x:g}, {y:g}) is outside the plate [0, {length:g}] x [0, {width:g}]")
+    return (x, y)
+
+
+# --------------------------------------------------------------------------- the parser
+def _material(name, tab):
+    where = f"materials.{name}"
+    _check_keys(tab, ("youngs_modulus", "poisson_ratio", "density", "e31", "permittivity"), where)
+    E = _number(tab, "youngs_modulus", where, positive=True)
+    nu = _number(tab, "poisson_ratio", where)
+    if not -1.0 < nu < 0.5:
+        raise SceneError(f"{where}.poisson_ratio: must lie in (-1, 0.5), got {nu:g}")
+    rho = _number(tab, "density", where, required=False)
+    if rho is not None and rho < 0:
+        raise SceneError(f"{where}.density: must be >= 0, got {rho:g}")
+    e31 = _number(tab, "e31", where, required=False)
+    perm = _number(tab, "permittivity", where, required=False)
+    if perm is not None and perm <= 0:
+        raise SceneError(f"{where}.permittivity: must be > 0, got {perm:g}")
+    return Material(name, E, nu, rho, e31, perm)
+
+
+def _layer(tab, where, materials, allow_roles=True):
+    keys = ("material", "thickness", "role", "voltage", "electrode", "history") if allow_roles else ("material", "thickness")
+    _check_keys(tab, keys, where, required=("material", "thickness"))
+    mat = tab["material"]
+    if mat not in materials:
+        raise SceneError(f"{where}.material: unknown material {mat!r} (defined: {', '.join(materials) or 'none'})")
+    h = _number(tab, "thickness", where, positive=True)
+    role = _choice(tab, "role", where, ROLES, "passive")
+    if role != "passive" and not materials[mat].is_piezo:
+        raise SceneError(f"{where}.role: a {role} needs a piezo material, but materials.{mat} has no e31 and permittivity")
+    if "voltage" in tab and role != "actuator":
+        raise SceneError(f"{where}.voltage: only an actuator takes a voltage (role is {role!r})")
+    if "electrode" in tab and role != "sensor":
+        raise SceneError(f"{where}.electrode: only a sensor has an electrode choice (role is {role!r})")
+    volt = _number(tab, "voltage", where, default=0.0) if role == "actuator" else 0.0
+    if role == "actuator" and "voltage" not in tab:
+        raise SceneError(f"{where}.voltage: missing for an actuator")
+    electrode = _choice(tab, "electrode", where, ELECTRODES, "element")
+    if "history" in tab and role != "actuator":
+        raise SceneError(f"{where}.history: only an actuator voltage has a time history (role is {role!r})")
+    history = tab.get("history", "constant")
+    if not isinstance(history, str):
+        raise SceneError(f"{where}.history: must be the name of a [histories] table, got {history!r}")
+    return Layer(mat, h, role, volt, electrode, history)
+
+
+def _side(tab, key, where, materials):
+    val = tab.get(key, [])
+    items = [val] if isinstance(val, dict) else val
+    if not isinstance(items, list):
+        raise SceneError(f"{where}.{key}: must be a layer table or a list of them")
+    return tuple(_layer(it, f"{where}.{key}" + (f"[{i}]" if len(items) > 1 else ""), materials) for i, it in enumerate(items))
+
+
+def parse_scene(data, path=""):
+    """Validate a scene dict (as read from TOML) and return a :class:`Scene`."""
+    _check_keys(
+        data,
+        ("title", "plate", "materials", "laminate", "patches", "mesh", "boundary", "loads", "histories", "analysis", "outputs"),
+        "",
+        required=("title", "plate", "materials", "laminate", "mesh"),
+    )
+    if not isinstance(data["title"], str):
+        raise SceneError("title: must be a string")
+    _check_keys(data["plate"], ("length", "width"), "plate", required=("length", "width"))
+    L = _number(data["plate"], "length", "plate", positive=True)
+    W = _number(data["plate"], "width", "plate", positive=True)
+
+    if not isinstance(data["materials"], dict) or not data["materials"]:
+        raise SceneError("materials: must define at least one material table")
+    materials = {name: _material(name, tab) for name, tab in data["materials"].items()}
+
+    _check_keys(data["laminate"], ("base",), "laminate", required=("base",))
+    base = _layer(data["laminate"]["base"], "laminate.base", materials, allow_roles=False)
+
+    patches = []
+    raw_patches = data.get("patches", [])
+    if not isinstance(raw_patches, list):
+        raise SceneError("patches: must be an array of tables ([[patches]])")
+    for i, tab in enumerate(raw_patches):
+        where = f"patches[{i}]"
+        _check_keys(tab, ("name", "x", "y", "top", "bottom"), where, required=("name", "x", "y"))
+        name = tab["name"]
+        if not isinstance(name, str) or not name or "/" in name:
+            raise SceneError(f"{where}.name: must be a non-empty string without '/', got {name!r}")
+        if any(p.name == name for p in patches):
+            raise SceneError(f"{where}.name: {name!r} is used by another patch")
+        top = _side(tab, "top", where, materials)
+        bottom = _side(tab, "bottom", where, materials)
+        if not top and not bottom:
+            raise SceneError(f"{where}: a patch needs a top or a bottom layer")
+        patches.append(Patch(name, _interval(tab, "x", where, 0.0, L), _interval(tab, "y", where, 0.0, W), top, bottom))
+    _check_overlaps(patches)
+
+    mesh = _mesh_spec(data["mesh"])
+
+    bnd = data.get("boundary", {})
+    _check_keys(bnd, ("clamped", "pinned"), "boundary")
+    supports = {}
+    for kind in ("clamped", "pinned"):
+        edges = bnd.get(kind, [])
+        if not isinstance(edges, list) or any(e not in EDGES for e in edges):
+            raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {edges!r}")
+        supports[kind] = tuple(edges)
+
+    histories = {}
+    raw_hist = data.get("histories", {})
+    if not isinstance(raw_hist, dict):
+        raise SceneError("histories: must be a table of [histories.NAME] tables")
+    for name, tab in raw_hist.items():
+        _check_keys(tab, tuple(tab), f"histories.{name}")
+
+        def error(key, msg, name=name):
+            raise SceneError(f"histories.{name}.{key}: {msg}")
+        histories[name] = parse_history(name, tab, error)
+
+    loads = data.get("loads", {})
+    _check_keys(loads, ("point",), "loads")
+    point_loads = []
+    for i, tab in enumerate(loads.get("point", [])):
+        where = f"loads.point[{i}]"
+        _check_keys(tab, ("at", "force", "history"), where, required=("at", "force"))
+        history = tab.get("history", "constant")
+        point_loads.append(PointLoad(_point_on_plate(tab, "at", where, L, W), _vector(tab, "force", where, 3), history))
+
+    an = data.get("analysis", {})
+    _check_keys(an, tuple(Analysis.__dataclass_fields__), "analysis")
+    analysis = Analysis(
+        kind=_choice(an, "kind", "analysis", ("static", "dynamic"), "static"),
+        curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
+        load_steps=_integer(an, "load_steps", "analysis", 10),
+        quadrature=_integer(an, "quadrature", "analysis", 5),
+        field_convention=_choice(an, "field_convention", "analysis", FIELD_CONVENTIONS, "E3=-V/h"),
+        max_iterations=_integer(an, "max_iterations", "analysis", 25),
+        tolerance=_number(an, "tolerance", "analysis", positive=True, default=1e-16),
+        max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0),
+        linear_solver=_choice(an, "linear_solver", "analysis", ("direct", "iterative"), "direct"),
+        **_dynamic_settings(an),
+    )
+    _check_histories(analysis, patches, point_loads, histories, materials, base)
+
+    outs = data.get("outputs", {})
+    _check_keys(outs, ("points",), "outputs")
+    outputs = []
+    for i, tab in enumerate(outs.get("points", [])):
+        where = f"outputs.points[{i}]"
+        _check_keys(tab, ("name", "at"), where, required=("name", "at"))
+        outputs.append(OutputPoint(str(tab["name"]), _point_on_plate(tab, "at", where, L, W)))
+
+    if not supports["clamped"] and not supports["pinned"]:
+        raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
+    if not point_loads and not any(lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
+        raise SceneError("loads: the scene has neither point loads nor actuator voltages")
+
+    return Scene(
+        title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
+        mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
+        analysis=analysis, outputs=tuple(outputs), histories=histories, path=str(path), raw=data,
+    )
+
+
+DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
+                "initial", "rayleigh_alpha", "rayleigh_beta")
+
+
+def _dynamic_settings(an):
+    """[analysis] keys of a dynamic analysis; refused in a static one."""
+    kind = an.get("kind", "static")
+    if kind != "dynamic":
+        for key in DYNAMIC_KEYS:
+            if key in an:
+                raise SceneError(f"analysis.{key}: only for kind = \"dynamic\"")
+        return {}
+    out = {
+        "end_time": _number(an, "end_time", "analysis", positive=True),
+        "time_step": _number(an, "time_step", "analysis", positive=True),
+        "rho_inf": _number(an, "rho_inf", "analysis", default=1.0),
+        "output_interval": _number(an, "output_interval", "analysis", default=0.0),
+        "error_tolerance": _number(an, "error_tolerance", "analysis", positive=True, default=1e-3),
+        "min_time_step": _number(an, "min_time_step", "analysis", default=0.0),
+        "initial": _choice(an, "initial", "analysis", ("rest", "static"), "rest"),
+        "rayleigh_alpha": _number(an, "rayleigh_alpha", "analysis", default=0.0),
+        "rayleigh_beta": _number(an, "rayleigh_beta", "analysis", default=0.0),
+    }
+    adaptive = an.get("adaptive", False)
+    if not isinstance(adaptive, bool):
+        raise SceneError(f"analysis.adaptive: must be true or false, got {adaptive!r}")
+    out["adaptive"] = adaptive
+    if not 0.0 <= out["rho_inf"] <= 1.0:
+        raise SceneError(f"analysis.rho_inf: must lie in [0, 1], got {out['rho_inf']:g}")
+    for key in ("output_interval", "min_time_step", "rayleigh_alpha", "rayleigh_beta"):
+        if out[key] < 0:
+            raise SceneError(f"analysis.{key}: must be >= 0, got {out[key]:g}")
+    if out["time_step"] > out["end_time"]:
+        raise SceneError(f"analysis.time_step: {out['time_step']:g} s is longer than end_time {out['end_time']:g} s")
+    return out
+
+
+def _check_histories(analysis, patches, point_loads, histories, materials, base):
+    """Histories must exist and belong to dynamic scenes; dynamics needs every layer's density."""
+    refs = [(f"loads.point[{i}].history", ld.history) for i, ld in enumerate(point_loads)]
+    for i, p in enumerate(patches):
+        for side in ("top", "bottom"):
+            for lay in getattr(p, side):
+                if lay.role == "actuator":
+                    refs.append((f"patches[{i}].{side}.history", lay.history))
+    for where, name in refs:
+        if name != "constant" and analysis.kind != "dynamic":
+            raise SceneError(f"{where}: time histories need [analysis] kind = \"dynamic\"")
+        if name != "constant" and name not in histories:
+            raise SceneError(f"{where}: unknown history {name!r} (defined: {', '.join(histories) or 'none'})")
+    if analysis.kind == "dynamic":
+        used = {base.material} | {lay.material for p in patches for lay in p.top + p.bottom}
+        for name in sorted(used):
+            if materials[name].density is None:
+                raise SceneError(f"materials.{name}.density: required for a dynamic analysis")
+
+
+MESHERS = ("structured", "gmsh")
+GMSH_ONLY = ("size", "grading", "snap_points", "sliver_fraction")
+
+
+def _mesh_spec(tab):
+    """The [mesh] table: mesher, counts or target size, grading, point snapping, sliver limit."""
+    _check_keys(tab, ("mesher", "nx", "ny") + GMSH_ONLY, "mesh")
+    mesher = _choice(tab, "mesher", "mesh", MESHERS, "structured")
+    if mesher == "structured":
+        for key in GMSH_ONLY:
+            if key in tab:
+                raise SceneError(f"mesh.{key}: only used with mesher = \"gmsh\" (mesher is \"structured\")")
+        for key in ("nx", "ny"):
+            if key not in tab:
+                raise SceneError(f"mesh.{key}: missing (the structured mesher needs nx and ny)")
+        return MeshSpec(_integer(tab, "nx", "mesh", 1), _integer(tab, "ny", "mesh", 1), mesher)
+    if "size" in tab and ("nx" in tab or "ny" in tab):
+        raise SceneError("mesh.size: give either size or nx and ny, not both")
+    if "size" not in tab and not ("nx" in tab or "ny" in tab):
+        raise SceneError("mesh.size: missing (mesher = \"gmsh\" needs a target element size, or nx and ny)")
+    nx = ny = size = None
+    if "size" in tab:
+        size = _number(tab, "size", "mesh", positive=True)
+    else:
+        for key in ("nx", "ny"):
+            if key not in tab:
+                raise SceneError(f"mesh.{key}: missing (give nx and ny, or size)")
+        nx, ny = _integer(tab, "nx", "mesh", 1), _integer(tab, "ny", "mesh", 1)
+    grading = (1.0, 1.0)
+    if "grading" in tab:
+        grading = _vector(tab, "grading", "mesh", 2)
+        if not all(0.01 <= g <= 100.0 for g in grading):
+            raise SceneError(f"mesh.grading: each ratio must lie in [0.01, 100], got {list(grading)}")
+    snap = tab.get("snap_points", True)
+    if not isinstance(snap, bool):
+        raise SceneError(f"mesh.snap_points: must be true or false, got {snap!r}")
+    sliver = _number(tab, "sliver_fraction", "mesh", default=0.1)
+    if not 0.0 < sliver < 1.0:
+        raise SceneError(f"mesh.sliver_fraction: must lie in (0, 1), got {sliver:g}")
+    return MeshSpec(nx, ny, mesher, size, grading, snap, sliver)
+
+
+def _check_overlaps(patches):
+    """Overlapping patches may not both put layers on the same side (conflicting stacks)."""
+    for i, p in enumerate(patches):
+        for q in patches[i + 1:]:
+            ox = min(p.x[1], q.x[1]) - max(p.x[0], q.x[0])
+            oy = min(p.y[1], q.y[1]) - max(p.y[0], q.y[0])
+            if ox > 0 and oy > 0:
+                for side in ("top", "bottom"):
+                    if getattr(p, side) and getattr(q, side):
+                        raise SceneError(
+                            f"patches: {p.name!r} and {q.name!r} overlap and both put layers on the {side}; "
+                            "split them so that each region has one stack"
+                        )
+
+
+def load_scene(path, overrides=None):
+    """Read and validate a scene file.  ``overrides`` (dict of dicts) is merged over it."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    if overrides:
+        data = merge(data, overrides)
+    return parse_scene(data, path)
+
+
+def merge(base, over):
+    """Recursive dict merge (``over`` wins); lists are replaced, not merged."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out

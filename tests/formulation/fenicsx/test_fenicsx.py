@@ -1,0 +1,310 @@
+"""The FEniCSx back end against the direct (NumPy) one: element, quadrature, residual and tangent,
+static solves of the paper scenes (coarse), outputs, failures.  The direct back end is the
+independent reference: it shares the scene data (build_model) but not the kinematics or assembly.
+
+Compiled forms: one residual + one tangent per curvature form (all scene data are DG0/Constant
+coefficients), plus small ones (energy, displacement output, quadrature and patch-test probes).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+import scipy.sparse as sp  # noqa: E402
+import ufl  # noqa: E402
+from dolfinx import fem  # noqa: E402
+from mpi4py import MPI  # noqa: E402
+
+from formulation.cli import main as cli_main  # noqa: E402
+from formulation.fenicsx import fem_compat as fc  # noqa: E402
+from formulation.fenicsx import ufl_plate as up  # noqa: E402
+from formulation.fenicsx.mesh import plate_mesh  # noqa: E402
+from formulation.fenicsx.problem import PlateProblem  # noqa: E402
+from formulation.fenicsx.run import parse_petsc_options, run_fenicsx  # noqa: E402
+from formulation.physics import shape  # noqa: E402
+from formulation.physics.scene import SceneError, load_scene, parse_scene  # noqa: E402
+from meshes.structured import Mesh, grid_mesh  # noqa: E402
+from tests.scene_data import piezo_plate  # noqa: E402
+from verification.direct.model import System, build_model  # noqa: E402
+from verification.direct.post import element_sensor_field, nodal_displacements  # noqa: E402
+from verification.direct.run import run_direct  # noqa: E402
+
+SCENES = "verification/paper/scenes"
+FORMS = ("exact", "simplified", "linear")
+#: coarse versions of the static paper scenes (mesh as coarse as the patches allow, few load steps)
+COARSE = {
+    "case1": {"mesh": {"nx": 4, "ny": 1}, "analysis": {"load_steps": 3}},
+    "case2": {"mesh": {"nx": 3, "ny": 2}, "analysis": {"load_steps": 4}},
+    "case3a": {"analysis": {"load_steps": 2}},  # 6 x 4: the patch needs it
+    "case3b": {"mesh": {"nx": 6, "ny": 1}, "analysis": {"load_steps": 4}},
+    "case3c": {"mesh": {"nx": 6, "ny": 1}, "analysis": {"load_steps": 2}},
+}
+DISP_RTOL, DISP_ATOL, VOLT_RTOL = 1e-8, 1e-12, 1e-8
+
+
+def coarse(case, form=None):
+    over = {k: dict(v) for k, v in COARSE[case].items()}
+    if form:
+        over.setdefault("analysis", {})["curvature"] = form
+    return load_scene(f"{SCENES}/{case}.toml", over)
+
+
+def assert_same_solution(rd, rf):
+    """Same load steps and Newton iterations; displacements and voltages within the tolerances."""
+    assert [s["load_factor"] for s in rf["steps"]] == pytest.approx([s["load_factor"] for s in rd["steps"]], abs=1e-15)
+    assert rf["solver"]["newton_iterations"] == rd["solver"]["newton_iterations"]
+    for sd, sf in zip(rd["steps"], rf["steps"], strict=True):
+        for pd, pf in zip(sd["points"], sf["points"], strict=True):
+            a, b = np.array(pd["displacement"]), np.array(pf["displacement"])
+            assert np.linalg.norm(b - a) <= max(DISP_RTOL * np.linalg.norm(a), DISP_ATOL), (pd["name"], a, b)
+    assert rf["sensor_voltages"].keys() == rd["sensor_voltages"].keys()
+    for layer, sd in rd["sensor_voltages"].items():
+        a, b = np.array(sd["voltages"]), np.array(rf["sensor_voltages"][layer]["voltages"])
+        assert rf["sensor_voltages"][layer]["elements"] == sd["elements"]
+        assert np.abs(b - a).max() <= VOLT_RTOL * np.abs(a).max(), layer
+
+
+def to_scipy(mat):
+    ai, aj, av = mat.getValuesCSR()
+    return sp.csr_matrix((av, aj, ai), shape=mat.getSize())
+
+
+def vec(problem, values):
+    v = problem.new_residual_vector()
+    v.setArray(np.asarray(values, dtype=float))
+    return v
+
+
+# --------------------------------------------------------------------------- element and quadrature
+def test_custom_element_is_the_paper_adini_basis():
+    """Tabulated basis (values and first derivatives) = formulation.physics.shape's S_i in basix order."""
+    import basix
+
+    e = fc.basix_element(up.adini_element())
+    pts = np.random.default_rng(0).random((20, 2))
+    tab = np.asarray(e.tabulate(1, pts))[:, :, :, 0]  # (derivative, point, dof)
+    order = [3 * node + kind for node in up.BASIX_TO_PAPER for kind in range(3)]
+    for d, name in enumerate(("", "x", "y")):
+        ref = shape.reference_basis(pts[:, 0], pts[:, 1], name)[:, order]
+        assert np.abs(tab[d] - ref).max() < 1e-13, name
+    assert e.dim == 12 and e.discontinuous and e.cell_type == basix.CellType.quadrilateral
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_quadrature_degree_2n_minus_1_is_the_n_point_gauss_rule(n):
+    """int x^2n y^2n over the unit square with UFL's degree 2n-1: exactly the n x n Gauss-Legendre value
+    (fewer points give a different value, more points the exact 1/(2n+1)^2)."""
+    m = grid_mesh([0.0, 1.0], [0.0, 1.0])
+    dm, _ = plate_mesh(MPI.COMM_WORLD, m)
+    x = ufl.SpatialCoordinate(dm)
+    form, _ = fc.compile_form(x[0] ** (2 * n) * x[1] ** (2 * n) * up.gauss_measure(dm, n))
+    val = MPI.COMM_WORLD.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+    g, w = shape.gauss_legendre_01(n)
+    gl = (w @ g ** (2 * n)) ** 2
+    assert val == pytest.approx(gl, rel=1e-14)
+    assert abs(gl - 1.0 / (2 * n + 1) ** 2) > 1e-6 * gl
+
+
+def cubic(x, y):
+    """Three functions of the Adini span P3 + {x^3 y, x y^3} and their derivatives (value, x, y, xx, xy, yy)."""
+    f = [x**3 + 2 * x**2 * y - x * y**2 + y**3 + 3 * x * y - x + 0.5,
+         x**3 * y - 2 * x * y + y**2,
+         x * y**3 - 2 * x**2 + y]
+    fx = [3 * x**2 + 4 * x * y - y**2 + 3 * y - 1, 3 * x**2 * y - 2 * y, y**3 - 4 * x]
+    fy = [2 * x**2 - 2 * x * y + 3 * y**2 + 3 * x, x**3 - 2 * x + 2 * y, 3 * x * y**2 + 1]
+    fxx = [6 * x + 4 * y, 6 * x * y, -4 + 0 * x]
+    fxy = [4 * x - 2 * y + 3, 3 * x**2 - 2, 3 * y**2]
+    fyy = [-2 * x + 6 * y, 2 + 0 * x, 6 * x * y]
+    return [np.stack(v, -1) for v in (f, fx, fy, fxx, fxy, fyy)]
+
+
+def test_patch_test_cubic_on_graded_mesh():
+    """Global DOFs set from (f, f_x, f_y) at the nodes of a strongly graded mesh: the UFL field r and its
+    first and second derivatives reproduce the cubic exactly at interior points of every cell."""
+    scene = coarse("case1")
+    mesh = grid_mesh([0.0, 0.04, 0.13, 0.3, 0.5], [0.0, 0.02, 0.08, 0.15])
+    model = build_model(scene, mesh=mesh)
+    problem = PlateProblem(model, reduced=False)
+    X, Y = mesh.nodes[:, 0], mesh.nodes[:, 1]
+    f, fx, fy = cubic(X, Y)[:3]
+    q = np.concatenate([f, fx, fy], axis=1).ravel()  # 9 * node + 3 * kind + component
+    problem.set_state(vec(problem, np.concatenate([q, np.zeros(model.num_phi)])), 0.0)
+
+    r, _ = up.position(problem.u)
+    probe = ufl.as_vector([r[i].dx(*d) if d else r[i] for d in ((), (0,), (1,), (0, 0), (0, 1), (1, 1)) for i in range(3)])
+    pts = np.array([[0.21, 0.33], [0.5, 0.5], [0.87, 0.12], [0.06, 0.94]])
+    expr = fc.expression_at(probe, pts)
+    cells = np.arange(len(problem.element_of), dtype=np.int32)
+    vals = fc.eval_expression(expr, problem.dmesh, cells).reshape(len(cells), len(pts), 6, 3)
+    e = problem.element_of
+    px = mesh.origin[e, 0][:, None] + mesh.l[e][:, None] * pts[None, :, 0]
+    py = mesh.origin[e, 1][:, None] + mesh.w[e][:, None] * pts[None, :, 1]
+    exact = np.stack(cubic(px, py), axis=2)  # (cells, points, 6, 3)
+    assert np.abs(vals - exact).max() <= 1e-11 * np.abs(exact).max()
+
+
+# --------------------------------------------------------------------------- residual and tangent
+@pytest.mark.parametrize("form", FORMS)
+def test_residual_tangent_energy_match_direct_at_random_state(form):
+    """Random deformed state, sensor voltages and actuators on (lam = 0.7), B != 0, a patch electrode:
+    R, K and Pi of the two back ends agree to 1e-10 relative on the full numbering (all q, then phi)."""
+    scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4}, analysis={"curvature": form}))
+    model = build_model(scene)
+    assert any(not el.per_element for el in model.electrodes) and np.abs(model.B).max() > 0
+    system = System(model, reduced=False)
+    problem = PlateProblem(model, reduced=False)
+    assert "_basis" not in vars(model)  # the UFL problem did not build the direct Gauss-point basis (memory per rank)
+    rng = np.random.default_rng(7)
+    u = system.initial() + np.concatenate([0.01 * rng.standard_normal(system.nf), 50.0 * rng.standard_normal(model.num_phi)])
+    lam = 0.7
+    Rd, Kd = system.residual(u, lam)
+    uv = vec(problem, u)
+    Rf = problem.residual(uv, lam, problem.new_residual_vector()).getArray()
+    Kf = to_scipy(problem.tangent(uv, lam))
+    assert np.abs(Rf - Rd).max() <= 1e-10 * np.abs(Rd).max()
+    assert abs(Kf - Kd).max() <= 1e-10 * abs(Kd).max()
+    assert problem.energy(uv, lam) == pytest.approx(system.energy(u, lam), rel=1e-10)
+
+
+# --------------------------------------------------------------------------- static solves
+@pytest.mark.parametrize("form", FORMS)
+@pytest.mark.parametrize("case", sorted(COARSE))
+def test_static_scene_matches_direct(case, form):
+    scene = coarse(case, form)
+    rd, okd = run_direct(scene, progress=False)
+    rf, okf = run_fenicsx(scene, progress=False)
+    assert okd and okf
+    assert rf["backend"] == "fenicsx" and rf["curvature"] == form
+    assert_same_solution(rd, rf)
+    assert rf["timing"]["jit"] >= 0.0 and {"total", "assembly", "linear_solve"} <= rf["timing"].keys()
+
+
+def test_patch_electrode_and_off_node_load_match_direct():
+    """A patch electrode (one voltage over several elements) next to per-element electrodes; a point load
+    and an output point inside an element (the load distributed by the shape functions)."""
+    inside = [0.27, 0.13]
+    scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4},
+                                    loads={"point": [{"at": inside, "force": [0.0, 1.0, -5.0]}]},
+                                    outputs={"points": [{"name": "corner", "at": [0.3, 0.2]}, {"name": "in", "at": inside}]}))
+    assert not np.any(np.all(np.isclose(build_model(scene).mesh.nodes, inside), axis=1))
+    rd, _ = run_direct(scene, progress=False)
+    rf, ok = run_fenicsx(scene, progress=False)
+    assert ok
+    assert rd["sensor_voltages"]["p2/bottom/0"]["electrode"] == "patch"
+    assert_same_solution(rd, rf)
+
+
+def test_graded_gmsh_mesh_matches_direct():
+    """A graded gmsh mesh (cells of different sizes side by side): the slope scaling per cell matters."""
+    pytest.importorskip("gmsh")
+    data = piezo_plate()
+    data["mesh"] = {"mesher": "gmsh", "size": 0.06, "grading": [0.4, 2.0]}
+    scene = parse_scene(data)
+    mesh = build_model(scene).mesh
+    assert mesh.l.max() > 1.5 * mesh.l.min() and mesh.w.max() > 1.5 * mesh.w.min()
+    rd, _ = run_direct(scene, progress=False)
+    rf, ok = run_fenicsx(scene, progress=False)
+    assert ok
+    assert_same_solution(rd, rf)
+
+
+def test_one_compiled_form_serves_every_scene(tmp_path):
+    """Scenes with other meshes, laminates, sensors and loads add no compiled module to a fresh JIT cache."""
+    jit = {"cache_dir": str(tmp_path)}
+    PlateProblem(build_model(coarse("case1", "linear")), jit_options=jit)
+    modules = sorted(p.name for p in tmp_path.glob("*.so"))
+    assert len(modules) >= 2  # residual and tangent (and their elements)
+    for scene in (coarse("case3a", "linear"), coarse("case3c", "linear"), parse_scene(piezo_plate(analysis={"curvature": "linear"}))):
+        problem = PlateProblem(build_model(scene), jit_options=jit)
+        assert sorted(p.name for p in tmp_path.glob("*.so")) == modules
+        assert problem.timing["jit"] < 5.0
+
+
+def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):
+    """Too few Newton iterations allowed: both back ends record the same converged step, then fail with
+    the same message; result.json is written without NaNs."""
+    scene = load_scene(f"{SCENES}/case3b.toml", {"mesh": {"nx": 6, "ny": 1},
+                                                 "analysis": {"load_steps": 4, "max_iterations": 6, "max_cutbacks": 1}})
+    rd, okd = run_direct(scene, progress=False)
+    rf, okf = run_fenicsx(scene, out=tmp_path, progress=False)
+    assert not okd and not okf
+    assert len(rf["steps"]) == len(rd["steps"]) == 1
+    assert rf["solver"]["message"] == rd["solver"]["message"]
+    assert "last converged load factor 0.125000" in rf["solver"]["message"]
+    assert_same_solution(rd, rf)
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["solver"]["converged"] is False and all(math.isfinite(v) for v in saved["steps"][-1]["points"][0]["displacement"])
+    assert (tmp_path / "plate.xdmf").exists() and (tmp_path / "plate.bp").exists() == fc.has_vtx()
+
+
+def test_petsc_options_reach_snes():
+    """snes_max_it = 1 overrides the scene's limit: the solve fails; GMRES + LU still gives the answer."""
+    scene = coarse("case3a")
+    _, ok = run_fenicsx(scene, progress=False, petsc_options={"snes_max_it": 1})
+    assert not ok
+    rd, _ = run_direct(scene, progress=False)
+    rf, ok = run_fenicsx(scene, progress=False, petsc_options=parse_petsc_options("-ksp_type gmres -pc_type lu"))
+    assert ok
+    assert_same_solution(rd, rf)
+
+
+def test_parse_petsc_options():
+    assert parse_petsc_options("-ksp_type gmres -ksp_rtol 1e-12 -snes_monitor -x -1.5") == {
+        "ksp_type": "gmres", "ksp_rtol": "1e-12", "snes_monitor": "", "x": "-1.5"}
+    with pytest.raises(SceneError, match="--petsc-options: expected an option name"):
+        parse_petsc_options("ksp_type gmres")
+
+
+# --------------------------------------------------------------------------- outputs
+def test_output_fields_are_the_nodal_displacements_and_sensor_voltages():
+    """P1 displacement at the vertices = direct nodal r - X; DG0 sensor field = direct element voltages."""
+    scene = coarse("case3a")
+    model = build_model(scene)
+    system = System(model, reduced=False)
+    problem = PlateProblem(model, reduced=False)
+    rng = np.random.default_rng(3)
+    u = system.initial() + np.concatenate([0.01 * rng.standard_normal(system.nf), rng.standard_normal(model.num_phi)])
+    problem.set_state(vec(problem, u), 1.0)
+    disp = problem.displacement_p1()
+    q, phi = system.split(u)
+    nodal = nodal_displacements(model, q)
+    V1 = disp.function_space
+    geo = fc.geometry_dofmap(problem.dmesh)
+    node_ids = problem.dmesh.geometry.input_global_indices
+    vals = disp.x.array.reshape(-1, 3)
+    for c in range(len(problem.element_of)):
+        dofs = V1.dofmap.cell_dofs(c)
+        assert np.abs(vals[dofs] - nodal[np.asarray(node_ids)[geo[c]]]).max() < 1e-14
+    volt, has = element_sensor_field(model, phi)
+    cell_volt = problem.sensor_fields()[0]
+    V0 = cell_volt.function_space
+    got = np.array([cell_volt.x.array[V0.dofmap.cell_dofs(c)[0]] for c in range(len(problem.element_of))])
+    assert np.array_equal(got, volt[problem.element_of]) and has.sum() == 2
+
+
+def test_cli_fenicsx_backend(tmp_path, capsys):
+    code = cli_main(["run", f"{SCENES}/case3a.toml", "--backend", "fenicsx", "--out", str(tmp_path), "--quiet",
+                     "--petsc-options", "-ksp_type preonly"])
+    assert code == 0
+    res = json.loads((tmp_path / "result.json").read_text())
+    rd, _ = run_direct(load_scene(f"{SCENES}/case3a.toml"), progress=False)
+    assert res["backend"] == "fenicsx" and res["mpi"]["ranks"] == 1
+    assert_same_solution(rd, res)
+    assert "[fenicsx, exact curvature]" in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------- bad meshes
+@pytest.mark.parametrize("reorder", [[1, 2, 3, 0], [1, 0, 3, 2]], ids=["rotated", "mirrored"])
+def test_wrongly_oriented_cell_is_refused(reorder):
+    good = grid_mesh(np.linspace(0, 0.6, 4), np.linspace(0, 0.4, 3))
+    elements = good.elements.copy()
+    elements[4] = elements[4][reorder]
+    bad = Mesh(good.nodes, elements, good.origin, good.l, good.w)
+    plate_mesh(MPI.COMM_WORLD, good)  # the good one passes
+    with pytest.raises(SceneError, match=r"mesh: 1 cell\(s\), elements \[4\], are not axis-aligned rectangles"):
+        plate_mesh(MPI.COMM_WORLD, bad)
+

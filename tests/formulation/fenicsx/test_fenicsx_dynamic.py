@@ -1,0 +1,148 @@
+"""Dynamics in the FEniCSx back end against the direct one: the same time histories (coarse case 4).
+
+Coarse case 4 scenes (4 x 2 elements, one sensor voltage per element): the step load from rest,
+a static state released at t = 0 (initial = "static", outputs every 2 steps), a harmonic actuator
+voltage with Rayleigh damping, adaptive steps; and the step load on 2 MPI ranks.  Every history column (output point, sensor voltages,
+energies, work) agrees to 1e-6 of the column's largest magnitude over the whole run.  The only new
+compiled form is the (small) mass form; the residual, tangent and energy forms are the static ones.
+"""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+from formulation.fenicsx.run import run_fenicsx  # noqa: E402
+from formulation.physics.scene import load_scene  # noqa: E402
+from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command  # noqa: E402
+from verification.direct.run import history_table, run_direct  # noqa: E402
+
+SCENE = "verification/paper/scenes/case4.toml"
+RTOL = 1e-6
+COARSE = {"mesh": {"nx": 4, "ny": 2}, "analysis": {"end_time": 0.03}}  # 30 steps of 1 ms
+RELEASE = {
+    "mesh": {"nx": 4, "ny": 2},
+    "histories": {"release": {"kind": "release"}},
+    "loads": {"point": [{"at": [0.6, 0.4], "force": [0.0, 0.0, -1.0], "history": "release"}]},
+    "analysis": {"end_time": 0.04, "initial": "static", "load_steps": 2, "output_interval": 0.002},
+}
+ACTUATOR = {
+    "mesh": {"nx": 4, "ny": 2},
+    "histories": {"sine": {"kind": "harmonic", "frequency": 25.0, "amplitude": 1.0}},
+    "patches": [{"name": "piezo", "x": [0.0, 0.6], "y": [0.0, 0.4],
+                 "top": {"material": "pzt", "thickness": 0.5e-3, "role": "actuator", "voltage": 200.0, "history": "sine"},
+                 "bottom": {"material": "pzt", "thickness": 0.5e-3, "role": "sensor"}}],
+    "loads": {"point": []},
+    "analysis": {"end_time": 0.03, "rayleigh_alpha": 2.0, "rayleigh_beta": 1e-5},
+}
+
+
+def columns(result):
+    cols, rows = history_table(result)
+    return cols, np.array(rows)
+
+
+def assert_same_history(rd, rf, rtol=RTOL):
+    """Same recorded times; every column within rtol of its largest magnitude over the run."""
+    cd, d = columns(rd)
+    cf, f = columns(rf)
+    assert cf == cd and f.shape == d.shape and len(d) > 2
+    assert np.allclose(f[:, 0], d[:, 0], rtol=1e-12, atol=0)
+    for j, name in enumerate(cd[1:], start=1):
+        scale = np.abs(d[:, j]).max()
+        assert np.abs(f[:, j] - d[:, j]).max() <= rtol * scale + 1e-300, (name, scale)
+
+
+def run_both(over, **kw):
+    scene = load_scene(SCENE, over)
+    rd, ok = run_direct(scene, progress=False)
+    assert ok, rd["solver"]["message"]
+    rf, ok = run_fenicsx(scene, progress=False, **kw)
+    assert ok, rf["solver"]["message"]
+    assert rf["backend"] == "fenicsx" and rd["backend"] == "direct"
+    return rd, rf
+
+
+def test_step_load_from_rest_same_history(tmp_path):
+    """Case 4 (corner step force, sensor per element) on 4 x 2 elements, 30 steps: same history;
+    result.json, history.csv and the XDMF time series hold it."""
+    import meshio
+
+    scene = load_scene(SCENE, COARSE)
+    rd, ok = run_direct(scene, progress=False)
+    assert ok
+    rf, ok = run_fenicsx(scene, out=tmp_path, progress=False)
+    assert ok, rf["solver"]["message"]
+    assert len(rf["history"]) == 31 and rf["solver"]["time_steps"] == 30
+    assert rf["history"][0]["t"] == 0.0 and rf["history"][-1]["t"] == pytest.approx(0.03)
+    assert_same_history(rd, rf)
+    assert max(abs(h["points"][0]["displacement"][2]) for h in rf["history"]) > 1e-3  # it moved
+    # same modified-Newton iterate sequence: same iteration counts (allow a rare one-off at the tolerance)
+    its_d, its_f = rd["solver"]["newton_iterations"], rf["solver"]["newton_iterations"]
+    assert sum(a != b for a, b in zip(its_d, its_f, strict=True)) <= 2
+    assert set(rf["timing"]["jit_forms"]) >= {"residual", "tangent", "mass", "energy"}
+
+    saved = json.loads((tmp_path / "result.json").read_text())
+    assert saved["backend"] == "fenicsx" and saved["history"] == json.loads(json.dumps(rf["history"]))
+    rows = list(csv.reader((tmp_path / "history.csv").open()))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    assert header == columns(rf)[0] and np.array_equal(data, columns(rf)[1])
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "plate.xdmf")) as reader:
+        points, _ = reader.read_points_cells()
+        assert reader.num_steps == len(rf["history"])
+        t_last, pdata, cdata = reader.read_data(reader.num_steps - 1)
+    corner = np.flatnonzero(np.all(np.isclose(points[:, :2], [0.6, 0.4]), axis=1))[0]
+    assert t_last == pytest.approx(0.03)
+    assert pdata["displacement"][corner] == pytest.approx(rf["history"][-1]["points"][0]["displacement"], rel=1e-10, abs=1e-16)
+    volts = rf["history"][-1]["sensor_voltages"]["piezo/bottom/0"]
+    assert np.asarray(cdata["sensor_voltage"][0])[volts["elements"]] == pytest.approx(volts["voltages"], rel=1e-12)
+
+
+def test_release_from_static_state_same_history():
+    """initial = "static" under a corner force that is released at t = 0 (free vibration), outputs every 2 steps."""
+    rd, rf = run_both(RELEASE)
+    assert len(rf["history"]) == 21
+    uz0 = rf["history"][0]["points"][0]["displacement"][2]
+    assert uz0 < -1e-3  # starts from the static deflection
+    assert rf["history"][0]["energy"]["kinetic"] == 0.0 and rf["history"][0]["energy"]["strain"] > 0.0
+    assert_same_history(rd, rf)
+
+
+def test_harmonic_actuator_voltage_same_history():
+    """No force; the actuator layer driven by 200 V sin(2 pi 25 t), Rayleigh damping: same history."""
+    rd, rf = run_both(ACTUATOR)
+    uz = [h["points"][0]["displacement"][2] for h in rf["history"]]
+    assert max(map(abs, uz)) > 1e-6
+    assert_same_history(rd, rf)
+
+
+def test_adaptive_steps_same_history():
+    """Adaptive steps (local error estimate, rejections, steps ending on the output times): same steps, same history."""
+    over = {"mesh": {"nx": 4, "ny": 2},
+            "analysis": {"end_time": 0.01, "time_step": 2e-3, "output_interval": 2e-3, "adaptive": True, "error_tolerance": 0.2}}
+    rd, rf = run_both(over)
+    assert rf["solver"]["rejected_steps"] == rd["solver"]["rejected_steps"] > 0
+    assert rf["solver"]["time_steps"] == rd["solver"]["time_steps"]
+    assert len(rf["history"]) == 6
+    assert_same_history(rd, rf)
+
+
+def test_two_ranks_give_the_serial_history(tmp_path):
+    """mpirun -n 2: the same numbers as the serial run (the parallel system is literally the serial one)."""
+    code = ("import sys; from formulation.physics.scene import load_scene; from formulation.fenicsx.run import run_fenicsx; "
+            f"r, ok = run_fenicsx(load_scene({SCENE!r}, {COARSE!r}), out=sys.argv[1], progress=False); sys.exit(0 if ok else 1)")
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run(mpirun_command(2) + [sys.executable, "-c", code, str(tmp_path)],
+                          capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    par = json.loads((tmp_path / "result.json").read_text())
+    assert par["mpi"]["ranks"] == 2 and min(par["mpi"]["cells_per_rank"]) > 0
+    ser, ok = run_fenicsx(load_scene(SCENE, COARSE), progress=False)
+    assert ok
+    assert_same_history(ser, par, rtol=1e-8)

@@ -1,0 +1,49 @@
+"""The FEniCSx back end under ``mpirun -n 2`` gives the serial answer (case 3a, 24 elements)."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+from formulation.fenicsx.run import run_fenicsx  # noqa: E402
+from formulation.physics.scene import load_scene  # noqa: E402
+
+SCENE = "verification/paper/scenes/case3a.toml"
+
+
+def mpirun_command(n):
+    exe = shutil.which("mpirun") or shutil.which("mpiexec")
+    if exe is None:
+        pytest.skip("no mpirun")
+    version = subprocess.run([exe, "--version"], capture_output=True, text=True).stdout
+    extra = ["--oversubscribe"] if "Open MPI" in version else []
+    return [exe, "-n", str(n), *extra]
+
+
+def test_two_ranks_give_the_serial_answer(tmp_path):
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    cmd = mpirun_command(2) + [sys.executable, "-m", "formulation.cli", "run", SCENE, "--backend", "fenicsx",
+                               "--out", str(tmp_path)]  # with progress lines: collectives on every rank
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.count("[fenicsx, exact curvature]") == 1  # only rank 0 reports
+    assert proc.stderr.count("load step   4: lam = 1.0000") == 1
+    par = json.loads((tmp_path / "result.json").read_text())
+    assert par["mpi"]["ranks"] == 2 and min(par["mpi"]["cells_per_rank"]) > 0 and sum(par["mpi"]["cells_per_rank"]) == 24
+    ser, ok = run_fenicsx(load_scene(SCENE), progress=False)
+    assert ok and ser["mpi"]["ranks"] == 1
+    assert par["solver"]["newton_iterations"] == ser["solver"]["newton_iterations"]
+    for sp, ss in zip(par["steps"], ser["steps"], strict=True):
+        assert sp["load_factor"] == ss["load_factor"]
+        for pp, ps in zip(sp["points"], ss["points"], strict=True):
+            a, b = np.array(ps["displacement"]), np.array(pp["displacement"])
+            assert np.linalg.norm(b - a) <= max(1e-8 * np.linalg.norm(a), 1e-12), pp["name"]
+    for layer, sv in ser["sensor_voltages"].items():
+        a, b = np.array(sv["voltages"]), np.array(par["sensor_voltages"][layer]["voltages"])
+        assert np.abs(b - a).max() <= 1e-8 * np.abs(a).max()

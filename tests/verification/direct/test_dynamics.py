@@ -1,0 +1,154 @@
+"""Dynamics of the direct back end: energy, frequency against Euler-Bernoulli, order, quasi-statics."""
+
+import math
+
+import numpy as np
+import pytest
+
+from formulation.physics.histories import parse_history
+from formulation.physics.scene import SceneError, parse_scene
+from verification.direct.dynamic import alpha_parameters
+from verification.direct.run import run_direct
+
+L, WIDTH, H, E, RHO = 0.5, 0.05, 1e-3, 200e9, 7800.0
+EI, RHO_A = E * WIDTH * H**3 / 12, RHO * WIDTH * H
+OMEGA1 = 1.875104068711961**2 * math.sqrt(EI / (RHO_A * L**4))  # Euler-Bernoulli cantilever, first mode
+PERIOD = 2 * math.pi / OMEGA1
+
+
+def strip(nx=8, force=-1e-3, history="release", **analysis):
+    """A nu = 0 cantilever strip; by default released at t = 0 from its static shape under a small tip force."""
+    an = {"kind": "dynamic", "end_time": 2 * PERIOD, "time_step": PERIOD / 100, "initial": "static", "load_steps": 1}
+    an.update(analysis)
+    return parse_scene({
+        "title": "strip", "plate": {"length": L, "width": WIDTH},
+        "materials": {"steel": {"youngs_modulus": E, "poisson_ratio": 0.0, "density": RHO}},
+        "laminate": {"base": {"material": "steel", "thickness": H}},
+        "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+        "histories": {"h": {"kind": history}} if history in ("release", "constant") else {"h": history},
+        "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, force / 2], "history": "h"},
+                            {"at": [L, WIDTH], "force": [0, 0, force / 2], "history": "h"}]},
+        "analysis": an,
+        "outputs": {"points": [{"name": "tip", "at": [L, WIDTH / 2]}]},
+    })
+
+
+def run(scene):
+    result, ok = run_direct(scene, progress=False)
+    assert ok, result["solver"]["message"]
+    t = np.array([h["t"] for h in result["history"]])
+    uz = np.array([h["points"][0]["displacement"][2] for h in result["history"]])
+    energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
+    return t, uz, energy, result
+
+
+def test_alpha_parameters():
+    """rho_inf = 1 is the trapezoidal rule; rho_inf = 0 the asymptotically annihilating one."""
+    assert alpha_parameters(1.0) == pytest.approx((0.5, 0.5, 0.5, 0.25))
+    am, af, g, b = alpha_parameters(0.0)
+    assert (am, af, g, b) == pytest.approx((-1.0, 0.0, 1.5, 1.0))
+
+
+def test_free_vibration_conserves_energy_at_small_amplitude():
+    """rho_inf = 1, no damping, 1000 steps: total energy constant to 1e-6 relative."""
+    t, uz, energy, _ = run(strip(nx=4, end_time=10 * PERIOD, time_step=PERIOD / 100))
+    assert len(t) == 1001
+    assert np.abs(energy - energy[0]).max() <= 1e-6 * energy[0]
+
+
+def test_dissipative_integrator_never_gains_energy():
+    """rho_inf = 0.5: the energy never exceeds its initial value and has fallen at the end.  (T + U is
+    not monotone step by step in generalized alpha: it wiggles by ~1e-9 relative while decaying.)"""
+    t, uz, energy, _ = run(strip(nx=4, end_time=3 * PERIOD, time_step=PERIOD / 20, rho_inf=0.5))
+    assert energy[1:].max() <= energy[0] * (1 + 1e-12)
+    assert energy[-1] < 0.99 * energy[0]
+
+
+def test_first_bending_frequency_against_euler_bernoulli():
+    """Zero crossings of the tip over 4 periods (100 steps per period): within 1% of the E-B frequency."""
+    t, uz, _, _ = run(strip(nx=8, end_time=4.2 * PERIOD, time_step=PERIOD / 100))
+    s = np.sign(uz)
+    idx = np.flatnonzero(s[:-1] * s[1:] < 0)
+    tc = t[idx] - uz[idx] * (t[idx + 1] - t[idx]) / (uz[idx + 1] - uz[idx])
+    period = 2 * (tc[-1] - tc[0]) / (len(tc) - 1)
+    assert len(tc) >= 7
+    assert abs(period - PERIOD) <= 0.01 * PERIOD
+
+
+def test_time_integrator_is_second_order():
+    """Smoothly started force f = (1 - cos 2 pi t / T) / 2; tip displacement at t = T/2 with dt = T/40,
+    T/80, T/160 against T/640: the error ratios give an observed order near 2."""
+    smooth = {"kind": "harmonic", "frequency": 1 / PERIOD, "amplitude": 0.5, "offset": 0.5, "phase": -math.pi / 2}
+    tips = {}
+    for k in (1, 2, 4, 16):
+        t, uz, _, _ = run(strip(nx=4, history=smooth, initial="rest", end_time=0.5 * PERIOD, time_step=PERIOD / (40 * k), rho_inf=0.8))
+        tips[k] = uz[-1]
+    errs = [abs(tips[k] - tips[16]) for k in (1, 2, 4)]
+    orders = [math.log2(errs[i] / errs[i + 1]) for i in range(2)]
+    assert all(1.8 < p < 2.3 for p in orders), orders
+
+
+def test_slow_damped_ramp_ends_at_the_static_solution():
+    """Load ramped over 10 periods with Rayleigh damping: the end state is the static solution (1e-4)."""
+    ramp = {"kind": "ramp", "t_ramp": 10 * PERIOD}
+    big = -2.0  # N: P L^2 / EI = 0.6, a large deflection (~ 0.2 L), so the static reference is nonlinear
+    scene = strip(nx=4, force=big, history=ramp, initial="rest", end_time=14 * PERIOD, time_step=PERIOD / 10,
+                  rayleigh_alpha=2 * 0.3 * OMEGA1)
+    _, uz, _, _ = run(scene)
+    static = parse_scene({**scene.raw, "analysis": {"load_steps": 5}, "histories": {},
+                          "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, big / 2]}, {"at": [L, WIDTH], "force": [0, 0, big / 2]}]}})
+    ref, ok = run_direct(static, progress=False)
+    uz_static = ref["steps"][-1]["points"][0]["displacement"][2]
+    assert abs(uz_static) > 0.05 * L
+    assert abs(uz[-1] - uz_static) <= 1e-4 * abs(uz_static)
+
+
+def test_histories():
+    err = lambda key, msg: (_ for _ in ()).throw(SceneError(f"{key}: {msg}"))  # noqa: E731
+    tab = parse_history("t", {"kind": "table", "t": [0.0, 1.0, 2.0], "value": [0.0, 2.0, 1.0]}, err)
+    assert tab(0.5) == pytest.approx(1.0) and tab(1.5) == pytest.approx(1.5) and tab(5.0) == 1.0
+    harm = parse_history("h", {"kind": "harmonic", "frequency": 2.0, "amplitude": 3.0}, err)
+    assert harm(0.125) == pytest.approx(3.0)
+    assert parse_history("r", {"kind": "ramp", "t_ramp": 2.0}, err)(1.0) == 0.5
+    assert parse_history("s", {"kind": "step", "t0": 1.0}, err)(0.99) == 0.0
+    with pytest.raises(SceneError, match="t: must be strictly increasing"):
+        parse_history("t", {"kind": "table", "t": [0.0, 0.0], "value": [1.0, 2.0]}, err)
+
+
+def test_dynamic_scene_errors():
+    with pytest.raises(SceneError, match=r"materials\.steel\.density: required for a dynamic analysis"):
+        s = strip().raw
+        s["materials"]["steel"].pop("density")
+        parse_scene(s)
+    with pytest.raises(SceneError, match=r"loads\.point\[0\]\.history: unknown history 'nope'"):
+        s = strip().raw
+        s["loads"]["point"][0]["history"] = "nope"
+        parse_scene(s)
+    with pytest.raises(SceneError, match=r"analysis\.rho_inf: must lie in \[0, 1\]"):
+        strip(rho_inf=1.5)
+
+
+def test_dynamic_outputs_round_trip(tmp_path):
+    """history.csv and the XDMF time series hold the same numbers as result.json."""
+    import csv
+    import json
+
+    import meshio
+
+    raw = strip(nx=2, end_time=4 * PERIOD / 50, time_step=PERIOD / 50).raw
+    scene = parse_scene({**raw, "outputs": {"points": [{"name": "tip", "at": [L, WIDTH]}]}})
+    result, ok = run_direct(scene, out=tmp_path, progress=False)
+    assert ok
+    saved = json.loads((tmp_path / "result.json").read_text())
+    rows = list(csv.reader((tmp_path / "history.csv").open()))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    assert len(data) == len(saved["history"]) == 5
+    col = header.index("tip_uz")
+    assert np.allclose(data[:, col], [h["points"][0]["displacement"][2] for h in saved["history"]], rtol=1e-15, atol=0)
+    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "plate.xdmf")) as reader:
+        points, _ = reader.read_points_cells()
+        t_last, pdata, _ = reader.read_data(reader.num_steps - 1)
+    corner = np.flatnonzero(np.all(np.isclose(points[:, :2], [L, WIDTH]), axis=1))[0]
+    last = saved["history"][-1]
+    assert t_last == pytest.approx(last["t"])
+    assert pdata["displacement"][corner] == pytest.approx(last["points"][0]["displacement"], rel=1e-12, abs=1e-18)

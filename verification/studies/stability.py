@@ -1,0 +1,203 @@
+"""Error against run time (work-precision) and stability on stiff and extreme cases.
+
+Each study returns plain rows (dicts) for the report; a row records what was run, the result,
+the error against the stated reference where one exists, wall time, Newton iterations,
+cut-backs and (stability) a 1-norm condition estimate of the final tangent.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from formulation.physics.scene import parse_scene
+from verification.analytic.references import elastica_tip, roll_up_tip
+from verification.checks import bimorph_scene, elastica_scene, free_curvature
+from verification.paper import SCENES
+
+
+def condition_estimate(K):
+    """1-norm condition estimate of a sparse matrix: ||K||_1 ||K^-1||_1 (Hager/Higham via splu)."""
+    try:
+        lu = spla.splu(K.tocsc())
+    except RuntimeError:
+        return math.inf
+    inv = spla.LinearOperator(K.shape, matvec=lu.solve, rmatvec=lambda x: lu.solve(x, trans="T"), dtype=float)
+    return float(spla.onenormest(K.tocsc()) * spla.onenormest(inv))
+
+
+def run_direct_study(scene):
+    """Solve statically; (result, wall, final tangent) or (None, wall, None) with the failure message."""
+    from verification.direct.model import build_model
+    from verification.direct.static import SolveError, solve_static
+
+    t0 = time.perf_counter()
+    model = build_model(scene)
+    try:
+        res = solve_static(scene, model, progress=False)
+    except SolveError as exc:
+        return exc.result, time.perf_counter() - t0, None, str(exc)
+    wall = time.perf_counter() - t0
+    K = res.system.residual(res.u, 1.0)[1]
+    return res, wall, K, ""
+
+
+def tip_of(res, name_index=0):
+    from verification.direct.post import point_displacement
+
+    q = res.system.split(res.u)[0]
+    return point_displacement(res.system.model, q, res.system.model.scene.outputs[name_index].at)
+
+
+# --------------------------------------------------------------------------- work-precision
+def work_precision(meshes=(4, 8, 16, 32)):
+    """Mesh refinement of three cases with analytic or published references, direct back end."""
+    rows = []
+    x5, z5, _ = elastica_tip(5.0)
+    for nx in meshes:
+        res, wall, _, msg = run_direct_study(elastica_scene(5.0, nx))
+        d = tip_of(res)
+        rows.append(dict(case="elastica PL^2/EI = 5", backend="direct", mesh=f"{nx} x 1", form="exact", result=d[2],
+                         reference=z5, reference_kind="analytic (elastica)", error=abs(d[2] - z5) / z5, wall=wall,
+                         newton=sum(res.iterations)))
+    _, kap1 = free_curvature(bimorph_scene(1.0, 1))
+    volt = 2 * math.pi / (0.5 * kap1[0])
+    x, z = roll_up_tip(kap1[0] * volt, 0.5)
+    for nx in meshes:
+        res, wall, _, msg = run_direct_study(bimorph_scene(volt, nx, steps=16))
+        d = tip_of(res)
+        err = math.hypot(0.5 + d[0] - x, d[2] - z) / 0.5
+        rows.append(dict(case="bimorph roll-up, full circle", backend="direct", mesh=f"{nx} x 1", form="exact", result=d[2],
+                         reference=z, reference_kind="analytic (circle)", error=err, wall=wall, newton=sum(res.iterations)))
+    from verification.checks import _run
+
+    for nx in meshes:  # the FEniCSx back end on the same meshes (same discretisation, other implementation)
+        result, wall = _run(elastica_scene(5.0, nx), "fenicsx")
+        d = result["steps"][-1]["points"][0]["displacement"]
+        rows.append(dict(case="elastica PL^2/EI = 5", backend="fenicsx", mesh=f"{nx} x 1", form="exact", result=d[2],
+                         reference=z5, reference_kind="analytic (elastica)", error=abs(d[2] - z5) / z5, wall=wall,
+                         newton=sum(result["solver"]["newton_iterations"])))
+    from verification.paper import case1
+
+    for nx in meshes + (48,):
+        uz, wall, its = case1.tip_deflection("exact", nx)
+        rows.append(dict(case="paper case 1", backend="direct", mesh=f"{nx} x 1", form="exact", result=uz,
+                         reference=case1.ABAQUS_TIP, reference_kind="published (ABAQUS)",
+                         error=abs(uz - case1.ABAQUS_TIP) / abs(case1.ABAQUS_TIP), wall=wall, newton=its))
+    return rows
+
+
+def observed_orders(rows):
+    """log2 of successive error ratios per case (mesh doubling)."""
+    out = {}
+    for case, backend in dict.fromkeys((r["case"], r["backend"]) for r in rows):
+        errs = [r["error"] for r in rows if r["case"] == case and r["backend"] == backend]
+        out[f"{case} ({backend})"] = [math.log2(a / b) if b > 0 and a > 0 else float("nan") for a, b in zip(errs[:-1], errs[1:], strict=True)]
+    return out
+
+
+# --------------------------------------------------------------------------- stability
+def stability(quick=False):
+    """Push each parameter until the solve fails or a stated limit is reached."""
+    rows = []
+
+    def record(group, label, scene, reference=None, fenicsx=False):
+        res, wall, K, msg = run_direct_study(scene)
+        ok = not msg
+        d = tip_of(res) if res.states else np.full(3, np.nan)
+        err = abs(d[2] - reference) / abs(reference) if (reference is not None and ok) else None
+        rows.append(dict(group=group, case=label, backend="direct", converged=ok, steps=len(res.states),
+                         cutbacks=res.cutbacks, newton=sum(res.iterations), cond=condition_estimate(K) if K is not None else None,
+                         result=float(d[2]) if ok else None, error=err, wall=wall, message=msg))
+        if fenicsx:
+            from formulation.fenicsx import run_fenicsx
+
+            t0 = time.perf_counter()
+            result, fok = run_fenicsx(scene, progress=False)
+            sol = result["solver"]
+            df = result["steps"][-1]["points"][0]["displacement"][2] if result["steps"] else None
+            errf = abs(df - reference) / abs(reference) if (reference is not None and fok) else None
+            rows.append(dict(group=group, case=label, backend="fenicsx", converged=fok, steps=sol["load_steps"], cutbacks=sol["cutbacks"],
+                             newton=sum(sol["newton_iterations"]), cond=None, result=df if fok else None, error=errf,
+                             wall=time.perf_counter() - t0, message=sol["message"]))
+        return ok
+
+    z1 = elastica_tip(1.0)[1]
+    for ratio in ((1e2, 1e3) if quick else (1e2, 1e3, 1e4)):
+        record("span / thickness", f"L/h = {ratio:g}, PL^2/EI = 1", elastica_scene(1.0, 16, thickness=1.0 / ratio), z1, fenicsx=True)
+    for alpha in ((1, 10) if quick else (1, 2, 5, 10, 15, 20)):
+        record("tip load", f"PL^2/EI = {alpha}", elastica_scene(alpha, 16), elastica_tip(alpha)[1],
+               fenicsx=alpha in (1, 20))
+    if not quick:
+        for nx in (1, 2, 64, 128):
+            record("mesh", f"{nx} elements, PL^2/EI = 1", elastica_scene(1.0, nx), z1)
+        record("Poisson ratio", "nu = 0.49, plate strip 16 x 4, PL^2/EI = 1", elastica_scene(1.0, 16, width=0.2, nu=0.49, ny=4), None)
+        for ratio in (1.0, 1e-1, 1e-2, 1e-3):
+            record("base / piezo stiffness", f"E_base / E_piezo = {ratio:g}, case 3b at 1000 V (12 x 6)", case3b_scene(ratio), None,
+                   fenicsx=ratio == 1e-3)
+        _, kap1 = free_curvature(bimorph_scene(1.0, 1))
+        for frac in (1.0, 1.5, 2.0):
+            volt = 2 * math.pi * frac / (0.5 * kap1[0])
+            x, z = roll_up_tip(kap1[0] * volt, 0.5)
+            record("actuator voltage", f"bimorph roll-up to {frac:g} circles ({volt:.0f} V)", bimorph_scene(volt, 32, steps=int(16 * frac)),
+                   z if abs(z) > 1e-9 else None)
+    return rows
+
+
+def case3b_scene(ratio, nx=12, ny=6):
+    import tomllib
+
+    data = tomllib.loads((SCENES / "case3b.toml").read_text())
+    data["materials"]["soft"]["youngs_modulus"] = ratio * data["materials"]["piezo"]["youngs_modulus"]
+    data["mesh"].update(nx=nx, ny=ny)
+    return parse_scene(data)
+
+
+def dynamic_time_steps(quick=False):
+    """Free vibration of a strip with time steps from 1e-5 to 1e-1 s: period error and energy drift."""
+    from verification.checks import first_frequency_scene
+    from verification.direct.run import run_direct
+
+    rows = []
+    for dt in ((1e-3, 1e-2) if quick else (1e-5, 1e-4, 1e-3, 1e-2, 1e-1)):
+        scene, period = first_frequency_scene(dt, end_periods=2.2 if dt >= 1e-4 else 0.3)
+        t0 = time.perf_counter()
+        result, ok = run_direct(scene, progress=False)
+        wall = time.perf_counter() - t0
+        energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
+        rows.append(dict(group="time step", case=f"dt = {dt:g} s (period {period:.3g} s)", backend="direct", converged=ok,
+                         steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
+                         newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
+                         error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=wall, message=result["solver"]["message"]))
+    if not quick:
+        rows += large_amplitude_free_vibration()
+    return rows
+
+
+def large_amplitude_free_vibration(alpha=0.5, periods=5):
+    """A strip released from a large static deflection (P L^2/EI = alpha, w/L ~ 0.16): energy drift per rho_inf."""
+    from verification.checks import first_frequency_scene
+    from verification.direct.run import run_direct
+
+    rows = []
+    base, period = first_frequency_scene(end_periods=periods)
+    raw = base.raw
+    L, W = raw["plate"]["length"], raw["plate"]["width"]
+    P = alpha * 200e9 * W * 1e-3**3 / 12 / L**2
+    for rho in (1.0, 0.9):
+        data = {**raw, "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, -P / 2], "history": "release"},
+                                           {"at": [L, W], "force": [0, 0, -P / 2], "history": "release"}]},
+                "analysis": {**raw["analysis"], "rho_inf": rho, "load_steps": 10}}
+        t0 = time.perf_counter()
+        result, ok = run_direct(parse_scene(data), progress=False)
+        energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
+        rows.append(dict(group="large amplitude", case=f"free vibration from P L^2/EI = {alpha:g} (w/L = "
+                         f"{abs(result['history'][0]['points'][0]['displacement'][2]) / L:.2f}), rho_inf = {rho:g}, {periods} periods",
+                         backend="direct", converged=ok, steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
+                         newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
+                         error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=time.perf_counter() - t0,
+                         message=result["solver"]["message"]))
+    return rows

@@ -103,7 +103,8 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
 def run_fenicsx_dynamic(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
     """A dynamic scene (formulation.fenicsx.dynamic): result dict with the "history" list, result.json,
     history.csv and plate.xdmf (a time series) in ``out``.  Returns (result, ok) like run_direct."""
-    from formulation.fenicsx.dynamic import DynamicProblem, dynamic_result_of, solve_dynamic, write_dynamic_fields
+    from formulation.fenicsx.dynamic import solve_dynamic
+    from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_of, write_dynamic_fields
     from formulation.results import write_csv
     from verification.direct.dynamic import DynamicError, Loads
     from verification.direct.run import history_table

@@ -109,6 +109,32 @@ def dynamic_result_dict(scene, backend, model, nf, history, res, timing, extra=N
     return result_dict(scene, backend, model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, ext)
 
 
+def history_table(result):
+    """Column names and rows of the time histories (for CSV)."""
+    hist = result["history"]
+    if not hist:
+        return [], []
+    cols = ["t"]
+    for p in hist[0]["points"]:
+        cols += [f"{p['name']}_ux", f"{p['name']}_uy", f"{p['name']}_uz"]
+    for layer, sv in hist[0]["sensor_voltages"].items():
+        if sv["electrode"] == "element":
+            cols += [f"V[{layer}][element {e}]" for e in sv["elements"]]
+        else:
+            cols.append(f"V[{layer}]")
+    cols += ["kinetic", "strain", "electric", "work"]
+    rows = []
+    for h in hist:
+        row = [h["t"]]
+        for p in h["points"]:
+            row += p["displacement"]
+        for sv in h["sensor_voltages"].values():
+            row += sv["voltages"]
+        row += [h["energy"][k] for k in ("kinetic", "strain", "electric", "work")]
+        rows.append(row)
+    return cols, rows
+
+
 def summary_lines(result):
     """A short human summary of a result dict."""
     lines = [f"{result['scene']['title']}  [{result['backend']}, {result['curvature']} curvature]"]

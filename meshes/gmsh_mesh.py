@@ -158,6 +158,32 @@ def gmsh_mesh(scene, msh=None, refine=1):
 
     ``refine`` multiplies every interval's element count (nested refinement for studies).
     """
+    with gmsh_model("ancf-plate") as gmsh:
+        xs, ys, _ = build_scene_model(gmsh, scene, refine)
+        if msh is not None:
+            _write_msh(gmsh, msh)
+        return mesh_from_gmsh_model(gmsh, lines=(xs, ys))
+
+
+@contextmanager
+def cover_tagged_model(scene, refine=1):
+    """The scene's meshed gmsh model with ONE physical surface group per distinct patch cover,
+    for dolfinx's gmsh I/O (which takes one tag per cell; the named groups overlap): yields
+    (gmsh, {tag: cover}), cover = the tuple of patch names over those cells, in scene order."""
+    with gmsh_model("ancf-plate") as gmsh:
+        _, _, patch_surfaces = build_scene_model(gmsh, scene, refine, surface_groups=False)
+        surfaces = [t for d, t in gmsh.model.getEntities(2)]
+        cover_of = {s: tuple(p.name for p, ss in zip(scene.patches, patch_surfaces, strict=True) if s in ss) for s in surfaces}
+        covers = sorted(set(cover_of.values()))
+        for k, c in enumerate(covers):
+            gmsh.model.addPhysicalGroup(2, [s for s in surfaces if cover_of[s] == c], k + 1)
+        yield gmsh, {k + 1: c for k, c in enumerate(covers)}
+
+
+def build_scene_model(gmsh, scene, refine=1, surface_groups=True):
+    """Geometry, transfinite divisions, physical groups and the 2-D mesh of a scene in the current
+    gmsh model.  Returns the grid lines (xs, ys) and each patch's surface tags.  With
+    ``surface_groups = False`` the named plate and patch groups are left out (see cover_tagged_model)."""
     if int(refine) != refine or refine < 1:
         raise ValueError(f"refine must be a positive integer, got {refine!r}")
     for k, p in enumerate(scene.patches):
@@ -167,65 +193,64 @@ def gmsh_mesh(scene, msh=None, refine=1):
     xs, nx, rx = axis_division(scene, 0, refine)
     ys, ny, ry = axis_division(scene, 1, refine)
     box_tol = 1e-6 * max(L, W)  # OpenCASCADE pads bounding boxes (1e-7 absolute)
-    with gmsh_model("ancf-plate") as gmsh:
-        occ = gmsh.model.occ
-        plate = occ.addRectangle(0.0, 0.0, 0.0, L, W)
-        rects = [occ.addRectangle(p.x[0], p.y[0], 0.0, p.x[1] - p.x[0], p.y[1] - p.y[0]) for p in scene.patches]
-        cuts = [occ.addLine(occ.addPoint(x, 0.0, 0.0), occ.addPoint(x, W, 0.0)) for x in xs[1:-1]]
-        cuts += [occ.addLine(occ.addPoint(0.0, y, 0.0), occ.addPoint(L, y, 0.0)) for y in ys[1:-1]]
-        objects = [(2, plate)] + [(2, r) for r in rects]
-        if len(objects) > 1 or cuts:
-            _, pieces = occ.fragment(objects, [(1, c) for c in cuts])
-        else:
-            pieces = [objects]
-        occ.synchronize()
-        surfaces = [t for d, t in gmsh.model.getEntities(2)]
-        for s in surfaces:
-            x0, y0, _, x1, y1, _ = gmsh.model.getBoundingBox(2, s)
-            i = int(np.searchsorted(xs, 0.5 * (x0 + x1))) - 1
-            j = int(np.searchsorted(ys, 0.5 * (y0 + y1))) - 1
-            if max(abs(x0 - xs[i]), abs(x1 - xs[i + 1]), abs(y0 - ys[j]), abs(y1 - ys[j + 1])) > box_tol:
-                raise SceneError(f"mesh: gmsh made a piece [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] that is not a cell of the breakpoint grid")
-        for _, c in gmsh.model.getEntities(1):
-            lo, hi = gmsh.model.getParametrizationBounds(1, c)
-            p0 = np.asarray(gmsh.model.getValue(1, c, [lo[0]]))
-            p1 = np.asarray(gmsh.model.getValue(1, c, [hi[0]]))
-            axis = 0 if abs(p1[1] - p0[1]) < abs(p1[0] - p0[0]) else 1
-            lines, counts, ratios = (xs, nx, rx) if axis == 0 else (ys, ny, ry)
-            k = int(np.searchsorted(lines, 0.5 * (p0[axis] + p1[axis]))) - 1
-            coef = ratios[k] if p1[axis] > p0[axis] else 1.0 / ratios[k]
-            gmsh.model.mesh.setTransfiniteCurve(c, int(counts[k]) + 1, "Progression", float(coef))
-        for s in surfaces:
-            gmsh.model.mesh.setTransfiniteSurface(s)
-            gmsh.model.mesh.setRecombine(2, s)
+    occ = gmsh.model.occ
+    plate = occ.addRectangle(0.0, 0.0, 0.0, L, W)
+    rects = [occ.addRectangle(p.x[0], p.y[0], 0.0, p.x[1] - p.x[0], p.y[1] - p.y[0]) for p in scene.patches]
+    cuts = [occ.addLine(occ.addPoint(x, 0.0, 0.0), occ.addPoint(x, W, 0.0)) for x in xs[1:-1]]
+    cuts += [occ.addLine(occ.addPoint(0.0, y, 0.0), occ.addPoint(L, y, 0.0)) for y in ys[1:-1]]
+    objects = [(2, plate)] + [(2, r) for r in rects]
+    if len(objects) > 1 or cuts:
+        _, pieces = occ.fragment(objects, [(1, c) for c in cuts])
+    else:
+        pieces = [objects]
+    occ.synchronize()
+    surfaces = [t for d, t in gmsh.model.getEntities(2)]
+    for s in surfaces:
+        x0, y0, _, x1, y1, _ = gmsh.model.getBoundingBox(2, s)
+        i = int(np.searchsorted(xs, 0.5 * (x0 + x1))) - 1
+        j = int(np.searchsorted(ys, 0.5 * (y0 + y1))) - 1
+        if max(abs(x0 - xs[i]), abs(x1 - xs[i + 1]), abs(y0 - ys[j]), abs(y1 - ys[j + 1])) > box_tol:
+            raise SceneError(f"mesh: gmsh made a piece [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] that is not a cell of the breakpoint grid")
+    for _, c in gmsh.model.getEntities(1):
+        lo, hi = gmsh.model.getParametrizationBounds(1, c)
+        p0 = np.asarray(gmsh.model.getValue(1, c, [lo[0]]))
+        p1 = np.asarray(gmsh.model.getValue(1, c, [hi[0]]))
+        axis = 0 if abs(p1[1] - p0[1]) < abs(p1[0] - p0[0]) else 1
+        lines, counts, ratios = (xs, nx, rx) if axis == 0 else (ys, ny, ry)
+        k = int(np.searchsorted(lines, 0.5 * (p0[axis] + p1[axis]))) - 1
+        coef = ratios[k] if p1[axis] > p0[axis] else 1.0 / ratios[k]
+        gmsh.model.mesh.setTransfiniteCurve(c, int(counts[k]) + 1, "Progression", float(coef))
+    for s in surfaces:
+        gmsh.model.mesh.setTransfiniteSurface(s)
+        gmsh.model.mesh.setRecombine(2, s)
 
+    patch_surfaces = [[t for d, t in pieces[1 + k] if d == 2] for k in range(len(scene.patches))]
+    if surface_groups:
         gmsh.model.addPhysicalGroup(2, surfaces, PLATE_TAG)
         gmsh.model.setPhysicalName(2, PLATE_TAG, PLATE)
         for k, p in enumerate(scene.patches):
-            gmsh.model.addPhysicalGroup(2, [t for d, t in pieces[1 + k] if d == 2], PLATE_TAG + 1 + k)
+            gmsh.model.addPhysicalGroup(2, patch_surfaces[k], PLATE_TAG + 1 + k)
             gmsh.model.setPhysicalName(2, PLATE_TAG + 1 + k, p.name)
-        for k, edge in enumerate(EDGES):
-            box = {"x=0": (0, 0, 0, W), "x=L": (L, 0, L, W), "y=0": (0, 0, L, 0), "y=W": (0, W, L, W)}[edge]
-            curves = gmsh.model.getEntitiesInBoundingBox(box[0] - box_tol, box[1] - box_tol, -box_tol,
-                                                         box[2] + box_tol, box[3] + box_tol, box_tol, 1)
-            if not curves:
-                raise SceneError(f"mesh: gmsh found no curve on the plate edge {edge}")
-            gmsh.model.addPhysicalGroup(1, [t for d, t in curves], k + 1)
-            gmsh.model.setPhysicalName(1, k + 1, edge)
-        if scene.mesh.snap_points:
-            named = [(f"loads.point[{k}]", ld.at) for k, ld in enumerate(scene.point_loads)]
-            named += [(f"outputs.points[{k}]", op.at) for k, op in enumerate(scene.outputs)]
-            for k, (key, (x, y)) in enumerate(named):
-                ents = gmsh.model.getEntitiesInBoundingBox(x - box_tol, y - box_tol, -box_tol, x + box_tol, y + box_tol, box_tol, 0)
-                if len(ents) != 1:
-                    raise SceneError(f"{key}: gmsh made {len(ents)} geometry points at ({x:g}, {y:g}), expected one")
-                gmsh.model.addPhysicalGroup(0, [ents[0][1]], k + 1)
-                gmsh.model.setPhysicalName(0, k + 1, key)
+    for k, edge in enumerate(EDGES):
+        box = {"x=0": (0, 0, 0, W), "x=L": (L, 0, L, W), "y=0": (0, 0, L, 0), "y=W": (0, W, L, W)}[edge]
+        curves = gmsh.model.getEntitiesInBoundingBox(box[0] - box_tol, box[1] - box_tol, -box_tol,
+                                                     box[2] + box_tol, box[3] + box_tol, box_tol, 1)
+        if not curves:
+            raise SceneError(f"mesh: gmsh found no curve on the plate edge {edge}")
+        gmsh.model.addPhysicalGroup(1, [t for d, t in curves], k + 1)
+        gmsh.model.setPhysicalName(1, k + 1, edge)
+    if scene.mesh.snap_points:
+        named = [(f"loads.point[{k}]", ld.at) for k, ld in enumerate(scene.point_loads)]
+        named += [(f"outputs.points[{k}]", op.at) for k, op in enumerate(scene.outputs)]
+        for k, (key, (x, y)) in enumerate(named):
+            ents = gmsh.model.getEntitiesInBoundingBox(x - box_tol, y - box_tol, -box_tol, x + box_tol, y + box_tol, box_tol, 0)
+            if len(ents) != 1:
+                raise SceneError(f"{key}: gmsh made {len(ents)} geometry points at ({x:g}, {y:g}), expected one")
+            gmsh.model.addPhysicalGroup(0, [ents[0][1]], k + 1)
+            gmsh.model.setPhysicalName(0, k + 1, key)
 
-        gmsh.model.mesh.generate(2)
-        if msh is not None:
-            _write_msh(gmsh, msh)
-        return mesh_from_gmsh_model(gmsh, lines=(xs, ys))
+    gmsh.model.mesh.generate(2)
+    return xs, ys, patch_surfaces
 
 
 def _write_msh(gmsh, path):

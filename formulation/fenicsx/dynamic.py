@@ -173,7 +173,7 @@ def _integrate(dyn, an, points, lin, res, log, initial_state):
     # consistent initial acceleration (and sensor voltages) at t = 0
     v = dyn.zero_q(dyn.zero_phi(new()))
     dyn.residual(u, 0.0, R)
-    if dyn.model.num_phi:  # sensor voltages consistent with the initial shape: K_pp dphi = -R_p
+    if dyn.problem.num_phi:  # sensor voltages consistent with the initial shape: K_pp dphi = -R_p
         Kpp = dyn.tangent(u, 0.0)
         Kpp.zeroRowsColumns(dyn.q_rows, diag=1.0)
         b = dyn.zero_q(-R)
@@ -186,7 +186,7 @@ def _integrate(dyn, an, points, lin, res, log, initial_state):
         dyn.residual(u, 0.0, R)
         Kpp.destroy()
     Mff = M.copy()
-    Mff.zeroRowsColumns(dyn.phi_rows, diag=1.0)
+    Mff.zeroRowsColumns(dyn.inertia_free_rows, diag=1.0)
     a = new()
     lin.set_operator(Mff)
     if not lin.solve(dyn.zero_phi(-R), a):
@@ -197,10 +197,7 @@ def _integrate(dyn, an, points, lin, res, log, initial_state):
     t, work = 0.0, 0.0
 
     def record(t, u, v):
-        dyn.set_loads(t)
-        e = dyn.energies(u, v)
-        e["work"] = work
-        res.records.append({"t": t, "u": problem.gather(u), "points": dyn.point_displacements(u, points), **e})
+        res.records.append({**dyn.record(t, u, v), "work": work})
 
     record(0.0, u, v)
     dt_out = an.output_interval or an.time_step

@@ -6,8 +6,9 @@ this module branches on a version: it asks for elements, spaces, meshes, forms a
 
     elements   custom_element, blocked_element, standard_element, mixed_element, basix_element
     spaces     function_space, cell_dofs
-    meshes     create_quad_mesh (+ the FFCx 0.5 coordinate-variant fix), geometry_dofmap,
-               original_cell_index, num_owned_cells
+    meshes     create_rectangle, gmsh_to_mesh, create_quad_mesh (+ the FFCx 0.5 coordinate-variant
+               fix), geometry_dofmap, original_cell_index, num_owned_cells, ghost_owners
+    geometry   cells_containing (bounding-box tree and exact collision of points with cells)
     forms      compile_form, expression_at, eval_expression, interpolation_points (option names
                jit_params / jit_options, form_compiler_params / form_compiler_options)
     basix      quadrature, tabulate_legendre; the basix 0.5.1 custom-element signature patch
@@ -144,6 +145,52 @@ def create_quad_mesh(comm, cells, x):
         return dmesh.create_mesh(comm, cells, x, ufl.Mesh(ufl.VectorElement(q1)), ghost_mode=dmesh.GhostMode.none)
     domain = ufl.Mesh(_bu.element("Lagrange", "quadrilateral", 1, shape=(2,)))
     return dmesh.create_mesh(comm, cells, x, domain, partitioner=dmesh.create_cell_partitioner(dmesh.GhostMode.none))
+
+
+def create_rectangle(comm, length, width, nx, ny):
+    """dolfinx's own nx x ny mesh of Q1 quadrilaterals on [0, L] x [0, W], ghost-free.
+
+    Its cells have reference xi along +y (measured with 0.5.2): the DOF map reads each cell's
+    orientation from its geometry, so any axis-aligned orientation is fine.
+    """
+    corners = [np.array([0.0, 0.0]), np.array([float(length), float(width)])]
+    quad = dmesh.CellType.quadrilateral
+    if LEGACY:
+        return dmesh.create_rectangle(comm, corners, [nx, ny], quad, ghost_mode=dmesh.GhostMode.none)
+    return dmesh.create_rectangle(comm, corners, [nx, ny], cell_type=quad, ghost_mode=dmesh.GhostMode.none)
+
+
+def gmsh_to_mesh(model, comm, rank=0):
+    """(mesh, cell tags) from the gmsh model on ``rank`` through dolfinx's gmsh I/O (2D, ghost-free)."""
+    from dolfinx.io import gmshio
+
+    if LEGACY:
+        out = gmshio.model_to_mesh(model, comm, rank, gdim=2)
+    else:
+        out = gmshio.model_to_mesh(model, comm, rank, gdim=2, partitioner=dmesh.create_cell_partitioner(dmesh.GhostMode.none))
+    return out[0], out[1]
+
+
+def ghost_owners(index_map):
+    """Owning rank of every ghost of an index map (a property or a method, depending on the version)."""
+    owners = index_map.owners
+    return np.asarray(owners() if callable(owners) else owners, dtype=np.int64)
+
+
+def cells_containing(mesh, points):
+    """For each point (n, 3), this rank's cells that contain it (bounding-box tree, then the exact test)."""
+    import dolfinx.geometry as geo
+
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    tdim = mesh.topology.dim
+    if LEGACY:
+        tree = geo.BoundingBoxTree(mesh, tdim)
+        candidates = geo.compute_collisions(tree, points)
+    else:
+        tree = geo.bb_tree(mesh, tdim)
+        candidates = geo.compute_collisions_points(tree, points)
+    found = geo.compute_colliding_cells(mesh, candidates, points)
+    return [np.asarray(found.links(i), dtype=np.int32) for i in range(len(points))]
 
 
 def geometry_dofmap(mesh):

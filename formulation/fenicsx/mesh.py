@@ -1,53 +1,149 @@
-"""A dolfinx mesh from a structured plate mesh (meshes.structured.Mesh), serial or parallel.
+"""The plate mesh in dolfinx, built from the scene alone: dolfinx's rectangle mesh or the gmsh pipeline.
 
-Cells are handed to dolfinx in basix vertex order (0,0),(1,0),(0,1),(1,1), i.e. paper nodes 1, 2,
-4, 3, so that each cell's reference xi runs along +x and eta along +y: the Adini slope DOFs
-(d/dxi = l d/dx, d/deta = w d/dy) depend on it.  dolfinx may renumber and redistribute cells, so
-the orientation is checked on the cells dolfinx actually made, on every rank.
+    [mesh] mesher = "structured"   dolfinx.mesh.create_rectangle (nx x ny); each cell's patch cover
+                                   from its centre against the patch rectangles
+    [mesh] mesher = "gmsh"         meshes.gmsh_mesh builds the gmsh model (rank 0); dolfinx's gmsh I/O
+                                   reads and distributes it, with one cell tag per distinct patch cover
+
+Each rank holds only its own cells (ghost-free partition: every integral is a cell integral) and
+their vertices.  Cells must be axis-aligned rectangles (the Adini element); any orientation of the
+reference axes is fine, the DOF map (formulation.fenicsx.dofs) reads it from the geometry.
+
+Cell ids: results name elements by their place in the tensor grid, row by row (y rows, x fastest):
+id = iy * nx + ix from the sorted cell-centre coordinates, computed here from the geometry (the
+direct back end numbers its elements the same way, independently).
 """
 
 from __future__ import annotations
 
+import contextlib
+from dataclasses import dataclass
+
 import numpy as np
+from mpi4py import MPI
 
 from formulation.fenicsx import fem_compat as fc
-from formulation.fenicsx.ufl_plate import BASIX_TO_PAPER
 from formulation.physics.scene import SceneError
+from meshes.gmsh_mesh import cover_tagged_model
 
 
-def share(n, comm):
-    """This rank's contiguous slice of n input items (the ranks' slices in rank order cover 0..n-1)."""
-    return slice(n * comm.rank // comm.size, n * (comm.rank + 1) // comm.size)
+@dataclass
+class PlateMesh:
+    """A distributed plate mesh: the dolfinx mesh and, per owned cell, its patch cover and grid id."""
+
+    dmesh: object
+    cover: list  # (owned cells,) tuples of patch names
+    cell_ids: np.ndarray  # (owned cells,) grid id iy * nx + ix
+    corners: np.ndarray  # (owned cells, 4, 2) vertex coordinates in the cell's reference (basix) order
+    num_cells: int  # global
+    num_vertices: int  # global
+    grid: tuple  # (nx, ny)
+
+    @property
+    def num_owned(self):
+        return len(self.cover)
+
+    @property
+    def num_elements(self):  # the names of result.json's "mesh" entry
+        return self.num_cells
+
+    @property
+    def num_nodes(self):
+        return self.num_vertices
 
 
-def plate_mesh(comm, mesh):
-    """(dolfinx mesh, element id of each local cell).
+def plate_mesh(scene, comm=None):
+    """The scene's mesh as a :class:`PlateMesh` (see the module docstring)."""
+    comm = comm or MPI.COMM_WORLD
+    if scene.mesh.mesher == "gmsh":
+        dm, cover = _gmsh(scene, comm)
+    else:
+        check_patches_on_grid(scene)
+        dm = fc.create_rectangle(comm, scene.length, scene.width, scene.mesh.nx, scene.mesh.ny)
+        cover = None
+    n = fc.num_owned_cells(dm)
+    corners = dm.geometry.x[:, :2][fc.geometry_dofmap(dm)[:n]]  # (cells, 4, 2), basix order
+    check_cells(comm, corners, max(scene.length, scene.width))
+    centres = corners.mean(axis=1)
+    if cover is None:
+        cover = centre_cover(scene, centres)
+    ids, grid = grid_ids(comm, centres, 1e-9 * max(scene.length, scene.width))
+    return PlateMesh(dm, cover, ids, corners, dm.topology.index_map(2).size_global,
+                     dm.topology.index_map(0).size_global, grid)
 
-    Every rank hands dolfinx a contiguous share of the cells and of the vertices (no rank holds the
-    whole input for it); dolfinx partitions in parallel and keeps each cell's input index, which is
-    the element id because the shares are in rank order.
-    """
-    cells = mesh.elements[share(mesh.num_elements, comm)][:, list(BASIX_TO_PAPER)]
-    dm = fc.create_quad_mesh(comm, cells, mesh.nodes[share(mesh.num_nodes, comm)])
-    element_of = fc.original_cell_index(dm)[: fc.num_owned_cells(dm)]
-    check_cells(comm, dm, mesh, element_of)
-    return dm, element_of
+
+def check_patches_on_grid(scene):
+    """On dolfinx's nx x ny rectangle mesh every patch boundary must be a grid line."""
+    for k, p in enumerate(scene.patches):
+        for key, bounds, extent, n in (("x", p.x, scene.length, scene.mesh.nx), ("y", p.y, scene.width, scene.mesh.ny)):
+            for v in bounds:
+                if abs(v * n / extent - round(v * n / extent)) > 1e-9 * n:
+                    raise SceneError(
+                        f"patches[{k}].{key}: {v:g} is not on an element edge of the structured {scene.mesh.nx} x "
+                        f"{scene.mesh.ny} mesh (edges every {extent / n:g} m); move it, refine the mesh, or use the "
+                        "gmsh mesher ([mesh] mesher = \"gmsh\"), which lifts this limit")
 
 
-def check_cells(comm, dm, mesh, element_of):
-    """Refuse cells that are not the direct mesh's axis-aligned rectangles with xi along +x, eta along +y."""
-    X = dm.geometry.x[:, :2][fc.geometry_dofmap(dm)[: len(element_of)]]  # (cells, 4, 2), basix order
+def centre_cover(scene, centres):
+    """The patches (scene order) whose rectangle contains each cell centre."""
+    inside = [(centres[:, 0] > p.x[0]) & (centres[:, 0] < p.x[1]) & (centres[:, 1] > p.y[0]) & (centres[:, 1] < p.y[1])
+              for p in scene.patches]
+    return [tuple(p.name for p, ins in zip(scene.patches, inside, strict=True) if ins[c]) for c in range(len(centres))]
+
+
+def _gmsh(scene, comm):
+    """dolfinx mesh and per-cell cover from the gmsh pipeline: rank 0 meshes, dolfinx distributes."""
+    covers, model, failure = None, None, None
+    with contextlib.ExitStack() as stack:
+        if comm.rank == 0:
+            try:
+                gmsh, covers = stack.enter_context(cover_tagged_model(scene))
+                model = gmsh.model
+            except SceneError as exc:
+                failure = str(exc)
+        failure = comm.bcast(failure, root=0)
+        if failure:
+            raise SceneError(failure)
+        dm, tags = fc.gmsh_to_mesh(model, comm, 0)
+    covers = comm.bcast(covers, root=0)
+    n = fc.num_owned_cells(dm)
+    value = np.zeros(n, dtype=np.int64)
+    idx = np.asarray(tags.indices)
+    own = idx < n
+    value[idx[own]] = np.asarray(tags.values)[own]
+    if np.any(value == 0):
+        raise SceneError("mesh: dolfinx's gmsh reader left cells without a patch-cover tag")
+    return dm, [covers[int(v)] for v in value]
+
+
+def check_cells(comm, corners, size):
+    """Refuse cells that are not axis-aligned rectangles (the Adini slope DOFs need them)."""
+    X = corners
     e1, e2 = X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]
-    tol = 1e-12 * max(np.abs(mesh.nodes).max(), 1e-300)
+    tol = 1e-12 * size
     err = np.column_stack([
-        np.abs(e1[:, 1]), np.abs(e2[:, 0]),  # edges along the axes
+        np.minimum(np.abs(e1[:, 0]), np.abs(e1[:, 1])),  # each reference edge along an axis
+        np.minimum(np.abs(e2[:, 0]), np.abs(e2[:, 1])),
+        np.abs(np.sum(e1 * e2, axis=1)) / size,  # perpendicular
         np.abs(X[:, 3] - X[:, 1] - X[:, 2] + X[:, 0]).max(axis=1),  # a parallelogram
-        np.abs(X[:, 0] - mesh.origin[element_of]).max(axis=1),  # the direct element's corner and sizes
-        np.abs(e1[:, 0] - mesh.l[element_of]), np.abs(e2[:, 1] - mesh.w[element_of]),
     ]).max(axis=1)
-    bad = element_of[(err > tol) | (e1[:, 0] <= 0) | (e2[:, 1] <= 0)]
-    bad = np.unique(np.concatenate(comm.allgather(bad))).astype(int)
-    if len(bad):
-        raise SceneError(
-            f"mesh: {len(bad)} cell(s), elements {bad[:8].tolist()}, are not axis-aligned rectangles with xi along +x "
-            "and eta along +y (the Adini slope DOFs need it): list element nodes in the order (x0,y0),(x1,y0),(x1,y1),(x0,y1)")
+    bad = int(comm.allreduce(int(np.sum(err > tol)), op=MPI.SUM))
+    if bad:
+        raise SceneError(f"mesh: {bad} cell(s) are not axis-aligned rectangles (the ANCF plate element needs them)")
+
+
+def _grid_lines(comm, values, tol):
+    """The sorted distinct values (within tol) over all ranks."""
+    mine = np.unique(np.round(values / tol)) * tol if len(values) else np.zeros(0)
+    allv = np.sort(np.concatenate(comm.allgather(mine)))
+    if not len(allv):
+        return allv
+    return allv[np.concatenate([[True], np.diff(allv) > 10 * tol])]
+
+
+def grid_ids(comm, centres, tol):
+    """Grid id iy * nx + ix of every cell from its centre, and (nx, ny)."""
+    xs, ys = _grid_lines(comm, centres[:, 0], tol), _grid_lines(comm, centres[:, 1], tol)
+    ix = np.clip(np.searchsorted(xs, centres[:, 0] - 10 * tol), 0, len(xs) - 1)
+    iy = np.clip(np.searchsorted(ys, centres[:, 1] - 10 * tol), 0, len(ys) - 1)
+    return (iy * len(xs) + ix).astype(np.int64), (len(xs), len(ys))

@@ -1,16 +1,18 @@
-"""The plate problem in dolfinx: compiled forms, per-element data, and the DOF map P.
+"""The plate problem in dolfinx, built from the scene alone: mesh, per-cell data, unknowns, supports, loads.
 
-dolfinx holds the element-local Adini coordinates (a discontinuous space, formulation.fenicsx.ufl_plate)
-and the sensor voltages per cell.  The unknowns are numbered as in the direct back end's System:
-the free physical coordinates q (9 * node + 3 * kind + component, kind r, r_x, r_y), then one
-voltage per sensor electrode.  A sparse matrix P maps unknowns to dolfinx DOFs,
+    scene --plate_mesh--> dolfinx mesh + patch cover per cell      (formulation.fenicsx.mesh)
+          --cover_data--> laminate / piezo constants per cover     (formulation.physics.section_data)
+          --Layout, P---> dolfinx-numbered unknowns -> cell coefficients  (formulation.fenicsx.dofs)
+          --forms-------> residual and tangent of the potential    (formulation.fenicsx.ufl_plate)
 
-    x_dolfinx = P u + x_fixed,    R_u = P^T R_dolfinx - lam F,    K_u = P^T K_dolfinx P,
+The potential (per unit reference area, DIGEST secs. 3-6)
 
-P holding the paper's Boolean assembly with the slope scaling (1, l, w) and the electrode ties
-(a patch electrode is one column over all its cells); supports are the columns left out, their
-reference values in x_fixed.  The column layout is PETSc's default split of the same numbering,
-so a parallel run solves literally the serial system.
+    Pi(u) = int [ psi(eps_m, kappa; N_E, M_E) + w_el ] dA - F.u
+
+has the actuator data and the point forces ramped by the load factor lam in statics (N_E, M_E by
+lam, w_el by lam^2), or set per time history in dynamics (:meth:`PlateProblem.set_factors`).
+Point loads are located with dolfinx's bounding-box tree and distributed with the cell's Adini
+basis at the point (the work-equivalent nodal forces), F = P^T F_cells.
 """
 
 from __future__ import annotations
@@ -23,121 +25,62 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.mesh import plate_mesh
+from formulation.physics.scene import SceneError
+from formulation.physics.section_data import cover_data
 
 
-def unknown_numbering(model, reduced=True):
-    """Column of every coordinate q (-1 = fixed) and the number of free ones: the direct System's order."""
-    free = np.ones(model.num_q, dtype=bool)
-    if reduced:
-        free[model.fixed] = False
-    col = -np.ones(model.num_q, dtype=np.int64)
-    col[free] = np.arange(free.sum())
-    return col, int(free.sum())
-
-
-def fill_plate_data(data, model, element_of):
-    """Copy the direct model's per-element arrays into the DG0 functions (cell c <- element element_of[c])."""
-    arrays = {"A": model.A, "B": model.B, "D": model.D, "n_act": model.n_act, "m_act": model.m_act,
-              "w_act": model.w_act, "cs": model.cs, "zs": model.zs, "ks": model.ks}
-    for name, func in data.functions().items():
-        V = func.function_space
-        vals = np.asarray(arrays[name])[element_of]
-        vals = vals.reshape(len(vals), int(np.prod(vals.shape[1:])))
-        bs = V.dofmap.index_map_bs
-        block = np.zeros((len(element_of), bs))
-        block[:, : vals.shape[1]] = vals  # sensor slots beyond S stay zero (no sensor)
-        dofs = np.array([V.dofmap.cell_dofs(c)[0] for c in range(len(element_of))], dtype=np.int64)
-        func.x.array[(bs * dofs[:, None] + np.arange(bs)).ravel()] = block.ravel()
-        func.x.scatter_forward()
-
-
-def cell_dof_table(space, num_cells):
-    """(cells, n) local DOFs of every cell in a (sub)space, parent numbering (the subspace is made once:
-    dolfinx builds a new sub-dofmap on every ``V.sub(i)`` call, seconds per thousand cells)."""
-    if num_cells == 0:
-        return np.zeros((0, 0), dtype=np.int64)
-    return np.array([fc.cell_dofs(space, c) for c in range(num_cells)], dtype=np.int64)
-
-
-def dof_map_entries(V, model, element_of, col_q, nf, slots):
-    """Rows (local dolfinx DOFs), columns (unknowns; -1 = fixed coordinate), values and q index of P."""
-    mesh = model.mesh
-    S = model.cs.shape[1]
-    C = len(element_of)
-    if C == 0:  # a rank without cells
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
-    nodes = mesh.elements[element_of][:, list(up.BASIX_TO_PAPER)]  # (C, 4)
-    ones = np.ones(C)
-    # local DOF 3 v + kind of each component's sub-space: scale (1, l, w) of kind r, r_x, r_y
-    scale = np.tile(np.column_stack([ones, mesh.l[element_of], mesh.w[element_of]]), (1, 4))  # (C, 12)
-    rows, cols, vals, qidx = [], [], [], []
-    for i in range(3):
-        q = (9 * nodes[:, :, None] + 3 * np.arange(3)[None, None, :] + i).reshape(C, 12)
-        rows.append(cell_dof_table(V.sub(0).sub(i), C).ravel())
-        cols.append(col_q[q].ravel())
-        vals.append(scale.ravel())
-        qidx.append(q.ravel())
-    if min(S, slots):
-        sensor = cell_dof_table(V.sub(1), C)  # the slots of a cell, in order
-        for j in range(min(S, slots)):
-            k = model.sensor_dof[element_of, j]
-            has = k >= 0
-            rows.append(sensor[has, j])
-            cols.append(nf + k[has])
-            vals.append(np.ones(int(has.sum())))
-            qidx.append(-np.ones(int(has.sum()), dtype=np.int64))
-    return (np.concatenate(rows).astype(np.int64), np.concatenate(cols).astype(np.int64), np.concatenate(vals),
-            np.concatenate(qidx).astype(np.int64))
-
-
-def petsc_aij(comm, rows, cols, vals, n_local_rows, n_cols):
-    """A distributed AIJ matrix with at most one entry per row (rows local, columns global)."""
-    order = np.argsort(rows, kind="stable")
-    rows, cols, vals = rows[order], cols[order], vals[order]
-    indptr = np.searchsorted(rows, np.arange(n_local_rows + 1)).astype(PETSc.IntType)
-    P = PETSc.Mat().createAIJ(size=((n_local_rows, PETSc.DETERMINE), (PETSc.DECIDE, n_cols)),
-                              csr=(indptr, cols.astype(PETSc.IntType), vals.astype(PETSc.ScalarType)), comm=comm)
-    P.assemble()
-    return P
+def _cell_blocks(func, ncells):
+    """Indices into func.x.array of each local cell's DG0 block (cell-major, then block)."""
+    V = func.function_space
+    bs = V.dofmap.index_map_bs
+    dofs = np.array([V.dofmap.cell_dofs(c)[0] for c in range(ncells)], dtype=np.int64)
+    return (bs * dofs[:, None] + np.arange(bs)).ravel()
 
 
 class PlateProblem:
-    """One scene's discrete problem in dolfinx, in the direct back end's unknown numbering.
+    """One scene's discrete problem in dolfinx (statics; formulation.fenicsx.dynamic_problem adds inertia).
 
-    Uses the model's per-element laminate, actuator and sensor data, supports and loads, not its
-    Gauss-point basis (UFL tabulates its own; the reference plate is flat, so n0 = e_z).
+    ``factors`` {history: f} scales each load and actuator group (default 1: statics); a dynamic
+    scene's initial static state uses f_h(0).
     """
 
-    def __init__(self, model, comm=None, reduced=True, jit_options=None):
-        self.model = model
+    def __init__(self, scene, comm=None, form=None, jit_options=None, factors=None):
+        self.scene = scene
         self.comm = comm or MPI.COMM_WORLD
+        self.form = form or scene.analysis.curvature
         self.jit_options = dict(jit_options or {})
         self.timing = {"jit": 0.0, "assembly": 0.0}
         self.jit_seconds = {}  # per compiled form
-        self.dmesh, self.element_of = plate_mesh(self.comm, model.mesh)
-        self.cells_per_rank = self.comm.allgather(len(self.element_of))
-        self.slots = max(1, model.cs.shape[1])
+        self.mesh = plate_mesh(scene, self.comm)
+        self.dmesh = self.mesh.dmesh
+        self.cells_per_rank = self.comm.allgather(self.mesh.num_owned)
+        self.sections = cover_data(scene, self.mesh.cover)
+        self.slots = max(1, max((len(d.sensors) for d in self.sections.values()), default=0))
         self.V = fc.function_space(self.dmesh, up.plate_element(self.slots))
-        imap = self.V.dofmap.index_map
-        if imap.num_ghosts or self.V.dofmap.index_map_bs != 1:
-            raise RuntimeError("fenicsx: expected a ghost-free discontinuous space with block size 1")
-        self.n_local = imap.size_local
+        self.V9 = dx.vertex_space(self.dmesh)
+        self._build_unknowns()
         self.u = fem.Function(self.V, name="coordinates")
         self.data = up.plate_data(self.dmesh, self.slots)
-        fill_plate_data(self.data, model, self.element_of)
-        self.n_gauss = model.quadrature
-        self.Pi = up.internal_potential(self.u, self.data, model.form, self.n_gauss, self.slots)
+        self._fill_section_data()
+        self.n_gauss = scene.analysis.quadrature
+        self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots)
         R, K = up.residual_and_tangent(self.Pi, self.u)
         self.R_form = self._compile(R, "residual")
         self.K_form = self._compile(K, "tangent")
         self._Pi_form = None
-        self._build_map(reduced)
         self._b = fem.petsc.create_vector(self.R_form)
         self._A = fem.petsc.create_matrix(self.K_form)
         self._x = self.P.createVecLeft()
+        self._located = {}  # point -> (local cell, reference coordinates) or None
+        self.load_groups = self._point_loads()
+        self.f = self.P.createVecRight()
+        self.set_factors(factors or {})
+        Vr, self._r_dofs = self.V.sub(0).collapse()
+        self._r = fem.Function(Vr)
 
     # ------------------------------------------------------------------ set-up
     def _compile(self, ufl_form, name):
@@ -146,42 +89,125 @@ class PlateProblem:
         self.jit_seconds[name] = seconds
         return form
 
-    def _build_map(self, reduced):
-        model = self.model
-        col_q, self.nf = unknown_numbering(model, reduced)
-        self.size = self.nf + model.num_phi
-        rows, cols, vals, qidx = dof_map_entries(self.V, model, self.element_of, col_q, self.nf, self.slots)
-        start = self.V.dofmap.index_map.local_range[0]
-        free = cols >= 0
-        self.P = petsc_aij(self.comm, rows[free], cols[free], vals[free], self.n_local, self.size)
-        # supports: x_fixed = (scale * reference coordinate) on the rows of fixed coordinates
-        self.x_fixed = self.P.createVecLeft()
-        self.x_fixed.setValues((start + rows[~free]).astype(PETSc.IntType), vals[~free] * model.q0[qidx[~free]])
-        self.x_fixed.assemble()
-        self.f = self.P.createVecRight()
-        lo, hi = self.f.getOwnershipRange()
-        f_full = np.concatenate([model.f_ext[col_q >= 0], np.zeros(model.num_phi)])
-        self.f.setArray(f_full[lo:hi])
+    def _build_unknowns(self):
+        """dolfinx-numbered unknowns, the map P, supports and the reference state."""
+        C = self.mesh.num_owned
+        self.electrodes = dx.count_electrodes(self.comm, self.mesh.cover, self.sections)
+        self.layout = dx.Layout(self.comm, self.V9, self.electrodes)
+        self.n_local = self.layout.n_local
+        self.q_mask = self.layout.q_mask
+        self.dg_tables = [dx.cell_dof_table(self.V.sub(0).sub(i), C) for i in range(3)]
+        self.sensor_table = dx.cell_dof_table(self.V.sub(1), C)
+        rows, cols, vals = dx.map_entries(self.dg_tables, self.sensor_table, dx.block_table(self.V9, C),
+                                          self.layout, self.mesh.corners)
+        n_cells_local = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
+        self.P = dx.petsc_aij(self.comm, rows, cols, vals, n_cells_local, self.n_local)
+        self.fixed = dx.support_unknowns(self.scene, self.dmesh, self.V9, self.layout)
+        self.fixed_local = self.fixed - self.layout.offset
+        self.num_fixed = self.comm.allreduce(len(self.fixed), op=MPI.SUM)
+        self.num_electrodes = self.comm.allreduce(self.electrodes.n_local, op=MPI.SUM)
+        self.nf = 9 * self.mesh.num_vertices - self.num_fixed  # free coordinates (reported)
         self.u0 = self.P.createVecRight()
-        self.u0.setArray(np.concatenate([model.q0[col_q >= 0], np.zeros(model.num_phi)])[lo:hi])
-        self.work_fixed = float(model.f_ext[col_q < 0] @ model.q0[col_q < 0])  # F.q of the fixed coordinates
+        self.u0.setArray(dx.reference_state(self.V9, self.layout))
+
+    def _fill_section_data(self):
+        """DG0 laminate and sensor data per cell; actuator resultants per history (set by set_factors)."""
+        cover, S = self.mesh.cover, self.slots
+        C = len(cover)
+        arrays = {k: np.array([getattr(self.sections[c], k) for c in cover]).reshape(C, 9) for k in "ABD"}
+        for name, attr in (("cs", "c"), ("zs", "z"), ("ks", "k")):
+            arr = np.zeros((C, S))
+            for e, c in enumerate(cover):
+                for j, slot in enumerate(self.sections[c].sensors):
+                    arr[e, j] = getattr(slot, attr)
+            arrays[name] = arr
+        self.rho_A = np.array([self.sections[c].mass_per_area or 0.0 for c in cover], dtype=float)
+        for name, arr in arrays.items():
+            self._set_cell_values(getattr(self.data, name), arr)
+        histories = sorted({h for d in self.sections.values() for h in d.actuators})
+        self.actuator_groups = {}
+        for h in histories:
+            n, m, w = np.zeros((C, 3)), np.zeros((C, 3)), np.zeros(C)
+            for e, c in enumerate(cover):
+                if h in self.sections[c].actuators:
+                    n[e], m[e], w[e] = self.sections[c].actuators[h]
+            self.actuator_groups[h] = (n, m, w)
+
+    def _set_cell_values(self, func, values):
+        """Write (cells, block) values into a DG0 function."""
+        idx = getattr(func, "_cell_idx", None)
+        if idx is None:
+            idx = func._cell_idx = _cell_blocks(func, self.mesh.num_owned)
+        func.x.array[idx] = np.asarray(values, dtype=float).ravel()
+        func.x.scatter_forward()
+
+    def _point_loads(self):
+        """{history: F_h} of the point loads, each distributed with the Adini basis of the cell holding it."""
+        groups = {}
+        element = fc.basix_element(up.adini_element())
+        for load in self.scene.point_loads:
+            Fc = self.P.createVecLeft()
+            Fc.set(0.0)
+            found = self.locate(load.at)
+            if found is not None:
+                c, xi = found
+                N = np.asarray(element.tabulate(0, xi[None, :]))[0, 0, :, 0]  # (12,) Adini basis at the point
+                arr = Fc.getArray()
+                for i in range(3):
+                    arr[self.dg_tables[i][c]] += N * load.force[i]
+            F = groups.setdefault(load.history, self.P.createVecRight())
+            self.P.multTransposeAdd(Fc, F, F)
+        return groups
+
+    def locate(self, at):
+        """(local cell, reference coordinates) of the point ``at`` on the lowest rank holding it, else None."""
+        key = tuple(at)
+        if key not in self._located:
+            cells = fc.cells_containing(self.dmesh, np.array([[at[0], at[1], 0.0]]))[0]
+            rank = self.comm.allreduce(self.comm.rank if len(cells) else self.comm.size, op=MPI.MIN)
+            if rank == self.comm.size:
+                raise SceneError(f"point ({at[0]:g}, {at[1]:g}): no cell of the mesh contains it")
+            found = None
+            if rank == self.comm.rank:
+                c = int(cells[0])
+                X = self.mesh.corners[c]
+                J = np.column_stack([X[1] - X[0], X[2] - X[0]])  # x = X0 + J (xi, eta)
+                found = (c, np.linalg.solve(J, np.asarray(at, dtype=float) - X[0]))
+            self._located[key] = found
+        return self._located[key]
+
+    # ------------------------------------------------------------------ loads
+    def set_factors(self, factors):
+        """Scale each history's loads and actuators: F = sum_h f_h F_h; N, M by f_h, w_el by f_h^2 (lam = 1 then)."""
+        C = self.mesh.num_owned
+        n, m, w = np.zeros((C, 3)), np.zeros((C, 3)), np.zeros(C)
+        for h, (nh, mh, wh) in self.actuator_groups.items():
+            f = factors.get(h, 1.0)
+            n, m, w = n + f * nh, m + f * mh, w + f * f * wh
+        for name, arr in (("n_act", n), ("m_act", m), ("w_act", w)):
+            self._set_cell_values(getattr(self.data, name), arr)
+        self.f.set(0.0)
+        for h, F in self.load_groups.items():
+            self.f.axpy(factors.get(h, 1.0), F)
 
     # ------------------------------------------------------------------ state and assembly
     def initial(self):
         """The reference configuration with zero sensor voltages (a new vector)."""
         return self.u0.copy()
 
+    def new_residual_vector(self):
+        return self.P.createVecRight()
+
     def set_state(self, u, lam=None):
-        """Load u (unknowns) into the dolfinx function and lam (when given) into the Constant."""
+        """Load u (unknowns) into the cell coefficients and lam (when given) into the Constant."""
         self.P.mult(u, self._x)
-        self._x.axpy(1.0, self.x_fixed)
-        self.u.x.array[: self.n_local] = self._x.getArray(readonly=True)
+        self.u.x.array[: self._x.getLocalSize()] = self._x.getArray(readonly=True)
         self.u.x.scatter_forward()
         if lam is not None:
             self.data.lam.value = lam
 
     def residual(self, u, lam, out):
-        """out = dPi/du at (u, lam)."""
+        """out = dPi/du at (u, lam): P^T R_cells - lam F, zero on the supported coordinates."""
         t0 = time.perf_counter()
         self.set_state(u, lam)
         with self._b.localForm() as loc:
@@ -190,22 +216,21 @@ class PlateProblem:
         self._b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         self.P.multTranspose(self._b, out)
         out.axpy(-lam, self.f)
+        out.array[self.fixed_local] = 0.0
         self.timing["assembly"] += time.perf_counter() - t0
         return out
 
     def tangent(self, u, lam, out=None):
-        """d2Pi/du2 at (u, lam) as P^T K P; reuses out's structure when given."""
+        """d2Pi/du2 at (u, lam) as P^T K_cells P, identity rows and columns on the supports."""
         t0 = time.perf_counter()
         self.set_state(u, lam)
         self._A.zeroEntries()
         fem.petsc.assemble_matrix(self._A, self.K_form)
         self._A.assemble()
         out = self._A.PtAP(self.P, out) if out is not None else self._A.PtAP(self.P)
+        out.zeroRowsColumns(self.fixed.astype(PETSc.IntType), diag=1.0)
         self.timing["assembly"] += time.perf_counter() - t0
         return out
-
-    def new_residual_vector(self):
-        return self.P.createVecRight()
 
     def energy(self, u, lam):
         """Pi(u, lam), the total potential (its form is compiled on first use)."""
@@ -213,32 +238,70 @@ class PlateProblem:
             self._Pi_form = self._compile(self.Pi, "energy")
         self.set_state(u, lam)
         internal = self.comm.allreduce(fem.assemble_scalar(self._Pi_form), op=MPI.SUM)
-        return internal - lam * (self.f.dot(u) + self.work_fixed)
+        return internal - lam * self.f.dot(u)
 
     # ------------------------------------------------------------------ post-processing
     def gather(self, vec):
-        """The whole of a distributed unknown vector, on every rank."""
+        """The whole of a distributed unknown vector, on every rank (small problems and tests only)."""
         return np.concatenate(self.comm.allgather(vec.getArray(readonly=True).copy()))
 
-    def voltages(self, u):
-        """Sensor electrode voltages (direct numbering)."""
-        return self.gather(u)[self.nf:]
-
     def point_displacements(self, u, points):
-        """r - X at plate points, each from the first element containing it (as the direct back end)."""
+        """r - X at plate points (each from the lowest rank's first cell containing it), on every rank."""
         self.set_state(u)
-        return self.eval_points(self.u.sub(0).collapse(), points)  # Function.eval does not take mixed functions
-
-    def eval_points(self, r, points):
-        """r(X) - X at plate points from a position Function r, gathered over the ranks."""
+        self._r.x.array[:] = self.u.x.array[self._r_dofs]
         out = np.zeros((len(points), 3))
         for k, at in enumerate(points):
-            e, _, _ = self.model.mesh.locate(at)
-            local = np.flatnonzero(self.element_of == e)
-            if len(local):
+            found = self.locate(at)
+            if found is not None:
                 x = np.array([[at[0], at[1], 0.0]])
-                out[k] = r.eval(x, local[:1].astype(np.int32)) - x[0]
+                out[k] = self._r.eval(x, np.array([found[0]], dtype=np.int32)) - x[0]
         return self.comm.allreduce(out, op=MPI.SUM)
+
+    def voltages(self, u):
+        """{global unknown: voltage} of every electrode, on every rank."""
+        arr = u.getArray(readonly=True)
+        su = self.electrodes.slot_unknown
+        owned = self.layout.owned(np.unique(su[su >= 0]))
+        mine = {int(g + self.layout.offset): float(arr[g]) for g in owned}
+        out = {}
+        for part in self.comm.allgather(mine):
+            out.update(part)
+        return out
+
+    def sensor_voltages(self, u):
+        """Sensor voltages by layer, as in result.json: {layer: {"patch", "electrode", "elements", "voltages"}}.
+
+        Elements are grid ids; layers in the order of their first element (then slot)."""
+        volt = self.voltages(u)
+        su, ids = self.electrodes.slot_unknown, self.mesh.cell_ids
+        mine = []  # (layer, slot, cell id, unknown)
+        for c, names in enumerate(self.electrodes.layer_of_slot):
+            for j, name in enumerate(names):
+                mine.append((name, j, int(ids[c]), int(su[c, j])))
+        rows = sorted((r for part in self.comm.allgather(mine) for r in part), key=lambda r: (r[2], r[1]))
+        patch_of = {s.layer: s.patch for d in self.sections.values() for s in d.sensors}
+        patch_of.update({k: v for part in self.comm.allgather(patch_of) for k, v in part.items()})
+        out = {}
+        for name, _, cid, g in rows:
+            kind = self.electrodes.kind.get(name) or ("patch" if name in self.electrodes.patch_layers else "element")
+            entry = out.setdefault(name, {"patch": patch_of[name], "electrode": kind, "elements": [], "voltages": []})
+            entry["elements"].append(cid)
+            if kind == "element" or not entry["voltages"]:
+                entry["voltages"].append(volt[g])
+        return out
+
+    @property
+    def num_phi(self):
+        return self.num_electrodes
+
+    def local_fields(self, u):
+        """This rank's displacement at its owned vertices (r - X) and first-slot sensor voltage per owned cell."""
+        self.set_state(u)
+        n = self.layout.n_vertices
+        r = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP)[:, :3].copy()
+        r[:, :2] -= self.V9.tabulate_dof_coordinates()[:n, :2]
+        volt = self.u.x.array[self.sensor_table[:, 0]].copy() if self.mesh.num_owned else np.zeros(0)
+        return {"displacement": r, "sensor_voltage": volt}
 
     def displacement_p1(self):
         """The current displacement r - X interpolated into P1 Lagrange (R^3)."""
@@ -256,13 +319,12 @@ class PlateProblem:
     def sensor_fields(self):
         """Current sensor voltage of each slot as DG0 cell functions (0 where a cell has no sensor)."""
         V0 = fc.function_space(self.dmesh, fc.standard_element("DG", 0))
-        C = len(self.element_of)
-        sensor, dst0 = cell_dof_table(self.V.sub(1), C), cell_dof_table(V0, C)
+        C = self.mesh.num_owned
+        dst0 = dx.cell_dof_table(V0, C)
         out = []
         for j in range(self.slots):
             f = fem.Function(V0, name="sensor_voltage" + (f"_{j}" if j else ""))
-            if len(self.element_of):
-                src, dst = sensor[:, j], dst0[:, 0]
-                f.x.array[dst] = self.u.x.array[src]
+            if C:
+                f.x.array[dst0[:, 0]] = self.u.x.array[self.sensor_table[:, j]]
             out.append(f)
         return out

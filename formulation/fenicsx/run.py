@@ -9,12 +9,13 @@ from pathlib import Path
 from mpi4py import MPI
 
 from formulation.fenicsx import fem_compat as fc
+from formulation.fenicsx.dynamic import DynamicError, solve_dynamic
+from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_of, write_dynamic_fields
+from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, solve_static
 from formulation.physics.scene import SceneError
-from formulation.results import result_dict, write_json
-from verification.direct.model import build_model
-from verification.direct.post import sensor_voltages
+from formulation.results import history_table, result_dict, write_csv, write_json
 
 
 def parse_petsc_options(text):
@@ -41,14 +42,12 @@ def _is_number(tok):
 
 
 def result_of(scene, res, timing):
-    """The result dict of a (possibly partial) static solve, in the direct back end's shape."""
+    """The result dict of a (possibly partial) static solve, in the common shape (formulation.results)."""
     problem = res.problem
-    model = problem.model
     steps = [{"load_factor": lam, "newton_iterations": its,
               "points": [{"name": p.name, "at": list(p.at), "displacement": disp[k].tolist()}
                          for k, p in enumerate(scene.outputs)]}
              for lam, its, disp in res.states]
-    phi = problem.voltages(res.u)
     solver = {
         "converged": res.converged,
         "load_steps": len(res.states),
@@ -57,26 +56,18 @@ def result_of(scene, res, timing):
         "final_residual": float(res.final_residual) if res.states else None,
         "message": res.message,
     }
-    extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
-             "unknowns": {"coordinates": problem.nf, "voltages": model.num_phi},
+    extra = {"mesh": {"elements": problem.mesh.num_elements, "nodes": problem.mesh.num_nodes},
+             "unknowns": {"coordinates": problem.nf, "voltages": problem.num_phi},
              "mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank},
              "dolfinx": fc.dolfinx.__version__}
-    return result_dict(scene, "fenicsx", model.form, steps, sensor_voltages(model, phi), solver, timing, extra)
-
-
-def write_fields(out, res):
-    """P1 displacement and DG0 sensor voltages of the last converged state (XDMF; VTX where ADIOS2 exists)."""
-    problem = res.problem
-    problem.set_state(res.u, 1.0)
-    disp = problem.displacement_p1()
-    return fc.write_fields(problem.comm, Path(out) / "plate", problem.dmesh, [disp], problem.sensor_fields())
+    return result_dict(scene, "fenicsx", problem.form, steps, problem.sensor_voltages(res.u), solver, timing, extra)
 
 
 def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
-    """Solve a static scene with dolfinx (a dynamic one: run_fenicsx_dynamic); write result.json and plate.xdmf to ``out``.
+    """Solve a static or dynamic scene with dolfinx; write result.json and the field files to ``out``.
 
-    Returns (result, ok) like verification.direct.run.run_direct; ok is False when the solve stopped
-    early (the result then holds the converged steps).  ``timing.jit`` is the form-compilation time.
+    Returns (result, ok); ok is False when the solve stopped early (the result then holds the
+    converged steps).  ``timing.jit`` is the form-compilation time.
     """
     comm = comm or MPI.COMM_WORLD
     if scene.analysis.kind == "dynamic":
@@ -84,15 +75,14 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
     if scene.analysis.kind != "static":
         raise SceneError(f"analysis.kind: the fenicsx backend solves static and dynamic scenes, got {scene.analysis.kind!r}")
     t0 = time.perf_counter()
-    model = build_model(scene, form=form)
-    problem = PlateProblem(model, comm, jit_options=jit_options)
+    problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
     setup = time.perf_counter() - t0
     try:
         res, ok = solve_static(problem, scene.analysis, [p.at for p in scene.outputs], progress, petsc_options), True
     except FenicsxSolveError as exc:
         res, ok = exc.result, False
     if out is not None and res.states:
-        write_fields(out, res)
+        write_static_fields(problem, res.u, out)
     timing = dict(res.timing, setup=setup, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
     result = result_of(scene, res, timing)
     if out is not None and comm.rank == 0:
@@ -101,23 +91,14 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
 
 
 def run_fenicsx_dynamic(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
-    """A dynamic scene (formulation.fenicsx.dynamic): result dict with the "history" list, result.json,
-    history.csv and plate.xdmf (a time series) in ``out``.  Returns (result, ok) like run_direct."""
-    from formulation.fenicsx.dynamic import solve_dynamic
-    from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_of, write_dynamic_fields
-    from formulation.results import write_csv
-    from verification.direct.dynamic import DynamicError, Loads
-    from verification.direct.run import history_table
-
+    """A dynamic scene: result dict with the "history" list, result.json, history.csv and plate.xdmf
+    (a time series) in ``out``.  Returns (result, ok) like run_fenicsx."""
     comm = comm or MPI.COMM_WORLD
     t0 = time.perf_counter()
-    model = build_model(scene, form=form)
     static = scene.analysis.initial == "static"
-    if static:  # the problem's static data: the loads and voltages at t = 0 (verification.direct.run.initial_static_state)
-        loads = Loads(scene, model)
-        n, m, w = loads.actuators(0.0)
-        model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w)
-    problem = PlateProblem(model, comm, jit_options=jit_options)
+    factors = {h: scene.history(h)(0.0) for h in scene.histories} if static else None
+    # the static data of an initial = "static" state: every history at its value at t = 0
+    problem = PlateProblem(scene, comm, form=form, jit_options=jit_options, factors=factors)
     setup = time.perf_counter() - t0
     points = [p.at for p in scene.outputs]
     u0, t_static = None, 0.0

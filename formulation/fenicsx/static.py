@@ -159,13 +159,12 @@ class NewtonSolver:
         """eps max_i sum_j |K_ij| |q_j| over the coordinate rows and columns
         (verification.direct.static.roundoff_floor) at the iterate before the last update, x + Y
         (SNES stepped x <- x - Y); K is still the tangent there.  From each rank's rows."""
-        nf, comm = self.problem.nf, self.problem.comm
+        mask, comm = self.problem.q_mask, self.problem.comm
         q = np.abs(self.problem.gather(snes.getSolution()) + self.problem.gather(snes.getSolutionUpdate()))
-        q[nf:] = 0.0
+        q[~np.concatenate(comm.allgather(mask))] = 0.0
         ai, aj, av = self.K.getValuesCSR()
-        lo = self.K.getOwnershipRange()[0]
         rows = np.repeat(np.arange(len(ai) - 1), np.diff(ai))
-        sums = np.bincount(rows, weights=np.abs(av) * q[aj], minlength=len(ai) - 1)[: max(0, nf - lo)]
+        sums = np.bincount(rows, weights=np.abs(av) * q[aj], minlength=len(ai) - 1)[mask]
         return comm.allreduce(float(np.finfo(float).eps * sums.max(initial=0.0)), op=MPI.MAX)
 
     def _converged(self, snes, it, norms):

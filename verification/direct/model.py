@@ -22,7 +22,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from formulation.physics import shape
-from formulation.physics.laminate import M_VOIGT, field_sign, piezo_resultants
+from formulation.physics.laminate import M_VOIGT, field_sign
+from formulation.physics.section_data import cover_data
 from meshes import element_patches, mesh_for_scene
 from verification.direct import kernels_numba
 from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi
@@ -123,33 +124,29 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
 
     cover = element_patches(mesh, scene.patches)
     sections = {c: scene.section_of(c) for c in sorted(set(cover))}
-    A, B, D = (np.array([getattr(sections[c], k) for c in cover]) for k in "ABD")
+    data = cover_data(scene, cover)
+    A, B, D = (np.array([getattr(data[c], k) for c in cover]) for k in "ABD")
     n_act, m_act, w_act = np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)
     actuator_groups = {}
-    S = max((len(s.sensors) for s in sections.values()), default=0)
+    S = max((len(d.sensors) for d in data.values()), default=0)
     cs, zs, ks = np.zeros((E, S)), np.zeros((E, S)), np.zeros((E, S))
     sensor_dof = -np.ones((E, S), dtype=int)
     electrodes, patch_electrode = [], {}
     for e, c in enumerate(cover):
-        sec = sections[c]
-        for lay in sec.actuators:
-            ne, me = piezo_resultants(lay, lay.voltage, sign)
-            n_act[e] += ne
-            m_act[e] += me
-            w_act[e] += -0.5 * lay.permittivity * lay.voltage**2 / lay.thickness
-            grp = actuator_groups.setdefault(lay.history, (np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)))
-            grp[0][e] += ne
-            grp[1][e] += me
-            grp[2][e] += -0.5 * lay.permittivity * lay.voltage**2 / lay.thickness
-        for j, lay in enumerate(sec.sensors):
-            cs[e, j], zs[e, j], ks[e, j] = sign * lay.e31, lay.z_mid, lay.permittivity / lay.thickness
-            if lay.electrode == "patch" and lay.name in patch_electrode:
-                k = patch_electrode[lay.name]
+        for h, (nh, mh, wh) in data[c].actuators.items():
+            grp = actuator_groups.setdefault(h, (np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)))
+            for arr, total, val in zip(grp, (n_act, m_act, w_act), (nh, mh, wh), strict=True):
+                arr[e] += val
+                total[e] += val
+        for j, slot in enumerate(data[c].sensors):
+            cs[e, j], zs[e, j], ks[e, j] = slot.c, slot.z, slot.k
+            if slot.electrode == "patch" and slot.layer in patch_electrode:
+                k = patch_electrode[slot.layer]
             else:
                 k = len(electrodes)
-                electrodes.append(Electrode(lay.patch, lay.name, per_element=lay.electrode == "element"))
-                if lay.electrode == "patch":
-                    patch_electrode[lay.name] = k
+                electrodes.append(Electrode(slot.patch, slot.layer, per_element=slot.electrode == "element"))
+                if slot.electrode == "patch":
+                    patch_electrode[slot.layer] = k
             electrodes[k].elements.append(e)
             sensor_dof[e, j] = k
 

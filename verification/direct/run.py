@@ -6,7 +6,16 @@ from pathlib import Path
 
 import numpy as np
 
-from formulation.results import dynamic_result_dict, history_entry, result_dict, write_csv, write_json, write_time_series, write_vtu
+from formulation.results import (
+    dynamic_result_dict,
+    history_entry,
+    history_table,
+    result_dict,
+    write_csv,
+    write_json,
+    write_time_series,
+    write_vtu,
+)
 from verification.direct.dynamic import DynamicError, Loads, solve_dynamic
 from verification.direct.model import build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
@@ -58,32 +67,6 @@ def dynamic_result_of(scene, res):
         disp = [point_displacement(model, q, p.at) for p in scene.outputs]
         history.append(history_entry(rec["t"], scene, disp, sensor_voltages(model, phi), rec))
     return dynamic_result_dict(scene, "direct", model, system.nf, history, res, dict(res.timing))
-
-
-def history_table(result):
-    """Column names and rows of the time histories (for CSV)."""
-    hist = result["history"]
-    if not hist:
-        return [], []
-    cols = ["t"]
-    for p in hist[0]["points"]:
-        cols += [f"{p['name']}_ux", f"{p['name']}_uy", f"{p['name']}_uz"]
-    for layer, sv in hist[0]["sensor_voltages"].items():
-        if sv["electrode"] == "element":
-            cols += [f"V[{layer}][element {e}]" for e in sv["elements"]]
-        else:
-            cols.append(f"V[{layer}]")
-    cols += ["kinetic", "strain", "electric", "work"]
-    rows = []
-    for h in hist:
-        row = [h["t"]]
-        for p in h["points"]:
-            row += p["displacement"]
-        for sv in h["sensor_voltages"].values():
-            row += sv["voltages"]
-        row += [h["energy"][k] for k in ("kinetic", "strain", "electric", "work")]
-        rows.append(row)
-    return cols, rows
 
 
 def write_dynamic_fields(path, scene, res):

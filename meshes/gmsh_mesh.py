@@ -169,15 +169,16 @@ def gmsh_mesh(scene, msh=None, refine=1):
 def cover_tagged_model(scene, refine=1):
     """The scene's meshed gmsh model with ONE physical surface group per distinct patch cover,
     for dolfinx's gmsh I/O (which takes one tag per cell; the named groups overlap): yields
-    (gmsh, {tag: cover}), cover = the tuple of patch names over those cells, in scene order."""
+    (gmsh, {tag: cover}, (xs, ys)): cover = the tuple of patch names over those cells, in scene
+    order; xs, ys the breakpoint grid lines (exact: node coordinates within 1e-9 of one lie on it)."""
     with gmsh_model("ancf-plate") as gmsh:
-        _, _, patch_surfaces = build_scene_model(gmsh, scene, refine, surface_groups=False)
+        xs, ys, patch_surfaces = build_scene_model(gmsh, scene, refine, surface_groups=False)
         surfaces = [t for d, t in gmsh.model.getEntities(2)]
         cover_of = {s: tuple(p.name for p, ss in zip(scene.patches, patch_surfaces, strict=True) if s in ss) for s in surfaces}
         covers = sorted(set(cover_of.values()))
         for k, c in enumerate(covers):
             gmsh.model.addPhysicalGroup(2, [s for s in surfaces if cover_of[s] == c], k + 1)
-        yield gmsh, {k + 1: c for k, c in enumerate(covers)}
+        yield gmsh, {k + 1: c for k, c in enumerate(covers)}, (np.asarray(xs), np.asarray(ys))
 
 
 def build_scene_model(gmsh, scene, refine=1, surface_groups=True):

@@ -147,6 +147,17 @@ def create_quad_mesh(comm, cells, x):
     return dmesh.create_mesh(comm, cells, x, domain, partitioner=dmesh.create_cell_partitioner(dmesh.GhostMode.none))
 
 
+def _equispaced(mesh):
+    """FFCx 0.5 sets the "equispaced" variant on a mesh's coordinate element while compiling the first
+    form (ffcx.ir.representation), which changes the signature of every later form on that mesh: a
+    second mesh then misses the JIT cache for its tangent (measured: 1.7 s more per new mesh, 13-20 s
+    for the exact curvature).  Set it at creation, as FFCx would, so that every form keeps one signature."""
+    element = mesh.ufl_domain().ufl_coordinate_element()
+    if element.variant() is None:
+        element._sub_element._variant = "equispaced"
+    return mesh
+
+
 def create_rectangle(comm, length, width, nx, ny):
     """dolfinx's own nx x ny mesh of Q1 quadrilaterals on [0, L] x [0, W], ghost-free.
 
@@ -156,7 +167,7 @@ def create_rectangle(comm, length, width, nx, ny):
     corners = [np.array([0.0, 0.0]), np.array([float(length), float(width)])]
     quad = dmesh.CellType.quadrilateral
     if LEGACY:
-        return dmesh.create_rectangle(comm, corners, [nx, ny], quad, ghost_mode=dmesh.GhostMode.none)
+        return _equispaced(dmesh.create_rectangle(comm, corners, [nx, ny], quad, ghost_mode=dmesh.GhostMode.none))
     return dmesh.create_rectangle(comm, corners, [nx, ny], cell_type=quad, ghost_mode=dmesh.GhostMode.none)
 
 
@@ -166,6 +177,7 @@ def gmsh_to_mesh(model, comm, rank=0):
 
     if LEGACY:
         out = gmshio.model_to_mesh(model, comm, rank, gdim=2)
+        _equispaced(out[0])
     else:
         out = gmshio.model_to_mesh(model, comm, rank, gdim=2, partitioner=dmesh.create_cell_partitioner(dmesh.GhostMode.none))
     return out[0], out[1]

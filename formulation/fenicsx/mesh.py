@@ -26,6 +26,8 @@ from formulation.fenicsx import fem_compat as fc
 from formulation.physics.scene import SceneError
 from meshes.gmsh_mesh import cover_tagged_model
 
+SNAP = 1e-9  # gmsh node coordinates closer than this (relative to the plate) are one grid line
+
 
 @dataclass
 class PlateMesh:
@@ -93,11 +95,11 @@ def centre_cover(scene, centres):
 
 def _gmsh(scene, comm):
     """dolfinx mesh and per-cell cover from the gmsh pipeline: rank 0 meshes, dolfinx distributes."""
-    covers, model, failure = None, None, None
+    covers, model, failure, lines = None, None, None, None
     with contextlib.ExitStack() as stack:
         if comm.rank == 0:
             try:
-                gmsh, covers = stack.enter_context(cover_tagged_model(scene))
+                gmsh, covers, lines = stack.enter_context(cover_tagged_model(scene))
                 model = gmsh.model
             except SceneError as exc:
                 failure = str(exc)
@@ -105,7 +107,8 @@ def _gmsh(scene, comm):
         if failure:
             raise SceneError(failure)
         dm, tags = fc.gmsh_to_mesh(model, comm, 0)
-    covers = comm.bcast(covers, root=0)
+    covers, lines = comm.bcast((covers, lines), root=0)
+    snap_coordinates(comm, dm, lines, SNAP * max(scene.length, scene.width))
     n = fc.num_owned_cells(dm)
     value = np.zeros(n, dtype=np.int64)
     idx = np.asarray(tags.indices)
@@ -114,6 +117,30 @@ def _gmsh(scene, comm):
     if np.any(value == 0):
         raise SceneError("mesh: dolfinx's gmsh reader left cells without a patch-cover tag")
     return dm, [covers[int(v)] for v in value]
+
+
+def _clusters(comm, values, tol):
+    """Representatives (the smallest member) of the clusters of values closer than tol, over all ranks."""
+    def reps(v):
+        v = np.sort(v)
+        return v[np.concatenate([[True], np.diff(v) > tol])] if len(v) else v
+    return reps(np.concatenate(comm.allgather(reps(values))))
+
+
+def snap_coordinates(comm, dm, lines, tol):
+    """Put gmsh's node coordinates exactly on their grid lines: coordinates within tol are one line, the
+    breakpoint line where there is one, else the cluster's smallest value (gmsh's progression nodes
+    carry ~1e-12 relative noise; the Adini element needs exact rectangles)."""
+    x = dm.geometry.x
+    for a in (0, 1):
+        rep = _clusters(comm, x[:, a], tol)
+        exact = np.asarray(lines[a])
+        k = np.clip(np.searchsorted(exact, rep), 1, len(exact) - 1)
+        near = np.where(np.abs(exact[k - 1] - rep) < np.abs(exact[k] - rep), k - 1, k)
+        hit = np.abs(exact[near] - rep) <= tol
+        rep[hit] = exact[near[hit]]
+        j = np.clip(np.searchsorted(rep, x[:, a] + tol), 1, len(rep)) - 1  # the cluster at or below x + tol
+        x[:, a] = rep[j]
 
 
 def check_cells(comm, corners, size):

@@ -16,6 +16,7 @@ import argparse
 import os
 
 import numpy as np
+import scipy.sparse as sp
 
 from verification.bench import best_of, fitted_exponent, header, write_json
 
@@ -36,21 +37,24 @@ def measure(E, repeat, lam=1.0):
 
     from formulation.fenicsx.problem import PlateProblem
     from formulation.physics.scene import load_scene
+    from verification.crosscheck import direct_index
     from verification.direct.model import System, build_model
     from verification.direct.static import roundoff_floor
 
     nx, ny = GRIDS[E]
-    model = build_model(load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}}))
-    system = System(model, reduced=True)
+    scene = load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}})
+    model = build_model(scene)
+    system = System(model, reduced=False)  # the full numbering: every coordinate, as FEniCSx numbers them
     u = state(system)
+    u[model.fixed] = model.q0[model.fixed]
     system.residual(u, lam)  # Numba compile / warm-up
     t_dr, (Rd, _), n1 = best_of(lambda: system.residual(u, lam, tangent=False), repeat)
     t_drk, (_, Kd), n2 = best_of(lambda: system.residual(u, lam), repeat)
 
-    problem = PlateProblem(model)
+    problem = PlateProblem(scene)
+    index, free = direct_index(problem, model)
     x = problem.new_residual_vector()
-    lo, hi = x.getOwnershipRange()
-    x.setArray(u[lo:hi])
+    x.setArray(u[index])
     problem.set_state(x, lam)
 
     def vec():
@@ -70,18 +74,18 @@ def measure(E, repeat, lam=1.0):
     t_fpr, _, _ = best_of(lambda: problem.residual(x, lam, Rf), repeat)
     Kf = problem.tangent(x, lam)
     t_fpk, _, _ = best_of(lambda: problem.tangent(x, lam, Kf), repeat)
-    # agreement (serial: the PETSc vector / matrix is the whole system)
-    r = Rf.getArray(readonly=True)
+    # agreement on the free unknowns (serial: the PETSc vector / matrix is the whole system)
+    k = index[free]
+    r = Rf.getArray(readonly=True)[free]
+    Rd = Rd[k]
     ai, aj, av = Kf.getValuesCSR()
-    import scipy.sparse as sp
-
-    Kf_sp = sp.csr_matrix((av, aj, ai), shape=Kf.getSize())
-    Kd = Kd.tocsr()
+    Kf_sp = sp.csr_matrix((av, aj, ai), shape=Kf.getSize())[free][:, free]
+    Kd = Kd.tocsr()[k][:, k]
     dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
     del PETSc
     # the round-off floor of a residual in absolute coordinates (static.roundoff_floor); it grows
     # under refinement, so relative differences grow with it
-    floor = roundoff_floor(Kd, u[: system.nf])
+    floor = roundoff_floor(Kd, u[k][: int(np.sum(k < model.num_q))])
     return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
             "direct": {"residual": t_dr, "residual_tangent": t_drk},
             "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,

@@ -23,10 +23,9 @@ def compile_once(form, cache_dir):
     """(residual seconds, tangent seconds, |R| at a deformed state) of one curvature form, a 2-element mesh."""
     from formulation.fenicsx.problem import PlateProblem
     from formulation.physics.scene import load_scene
-    from verification.direct.model import build_model
 
     scene = load_scene("verification/paper/scenes/case1.toml", {"mesh": {"nx": 2}, "analysis": {"curvature": form}})
-    problem = PlateProblem(build_model(scene), jit_options={"cache_dir": str(cache_dir)})
+    problem = PlateProblem(scene, jit_options={"cache_dir": str(cache_dir)})
     u = problem.initial()
     u.setArray(u.getArray() + 1e-3 * np.random.default_rng(0).standard_normal(u.getLocalSize()))
     R = problem.residual(u, 1.0, problem.new_residual_vector())

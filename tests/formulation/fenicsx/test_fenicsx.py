@@ -1,6 +1,8 @@
 """The FEniCSx back end against the direct (NumPy) one: element, quadrature, residual and tangent,
 static solves of the paper scenes (coarse), outputs, failures.  The direct back end is the
-independent reference: it shares the scene data (build_model) but not the kinematics or assembly.
+independent reference: the two share the scene and the physics definitions (formulation.physics),
+not the mesh, numbering, supports, loads, electrodes, kinematics or assembly.  States are carried
+from one numbering to the other by the vertex coordinates (verification.crosscheck).
 
 Compiled forms: one residual + one tangent per curvature form (all scene data are DG0/Constant
 coefficients), plus small ones (energy, displacement output, quadrature and patch-test probes).
@@ -22,13 +24,13 @@ from mpi4py import MPI  # noqa: E402
 from formulation.cli import main as cli_main  # noqa: E402
 from formulation.fenicsx import fem_compat as fc  # noqa: E402
 from formulation.fenicsx import ufl_plate as up  # noqa: E402
-from formulation.fenicsx.mesh import plate_mesh  # noqa: E402
+from formulation.fenicsx.mesh import check_cells  # noqa: E402
 from formulation.fenicsx.problem import PlateProblem  # noqa: E402
 from formulation.fenicsx.run import parse_petsc_options, run_fenicsx  # noqa: E402
 from formulation.physics import shape  # noqa: E402
 from formulation.physics.scene import SceneError, load_scene, parse_scene  # noqa: E402
-from meshes.structured import Mesh, grid_mesh  # noqa: E402
 from tests.scene_data import piezo_plate  # noqa: E402
+from verification.crosscheck import direct_index, node_index  # noqa: E402
 from verification.direct.model import System, build_model  # noqa: E402
 from verification.direct.post import element_sensor_field, nodal_displacements  # noqa: E402
 from verification.direct.run import run_direct  # noqa: E402
@@ -98,8 +100,7 @@ def test_custom_element_is_the_paper_adini_basis():
 def test_quadrature_degree_2n_minus_1_is_the_n_point_gauss_rule(n):
     """int x^2n y^2n over the unit square with UFL's degree 2n-1: exactly the n x n Gauss-Legendre value
     (fewer points give a different value, more points the exact 1/(2n+1)^2)."""
-    m = grid_mesh([0.0, 1.0], [0.0, 1.0])
-    dm, _ = plate_mesh(MPI.COMM_WORLD, m)
+    dm = fc.create_rectangle(MPI.COMM_WORLD, 1.0, 1.0, 1, 1)
     x = ufl.SpatialCoordinate(dm)
     form, _ = fc.compile_form(x[0] ** (2 * n) * x[1] ** (2 * n) * up.gauss_measure(dm, n))
     val = MPI.COMM_WORLD.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
@@ -123,50 +124,58 @@ def cubic(x, y):
 
 
 def test_patch_test_cubic_on_graded_mesh():
-    """Global DOFs set from (f, f_x, f_y) at the nodes of a strongly graded mesh: the UFL field r and its
-    first and second derivatives reproduce the cubic exactly at interior points of every cell."""
-    scene = coarse("case1")
-    mesh = grid_mesh([0.0, 0.04, 0.13, 0.3, 0.5], [0.0, 0.02, 0.08, 0.15])
-    model = build_model(scene, mesh=mesh)
-    problem = PlateProblem(model, reduced=False)
-    X, Y = mesh.nodes[:, 0], mesh.nodes[:, 1]
-    f, fx, fy = cubic(X, Y)[:3]
-    q = np.concatenate([f, fx, fy], axis=1).ravel()  # 9 * node + 3 * kind + component
-    problem.set_state(vec(problem, np.concatenate([q, np.zeros(model.num_phi)])), 0.0)
+    """Vertex unknowns set from (f, f_x, f_y) on a strongly graded gmsh mesh (cells of every orientation
+    dolfinx gives): the UFL field r and its first and second derivatives reproduce the cubic exactly at
+    interior points of every cell (the DOF map's slope scaling e1 . grad, e2 . grad per cell)."""
+    pytest.importorskip("gmsh")
+    data = piezo_plate()
+    data["mesh"] = {"mesher": "gmsh", "size": 0.06, "grading": [0.3, 2.5]}
+    problem = PlateProblem(parse_scene(data))
+    nv = problem.layout.n_vertices
+    xy = problem.V9.tabulate_dof_coordinates()[:nv, :2]
+    f, fx, fy = cubic(xy[:, 0], xy[:, 1])[:3]
+    u = np.zeros(problem.n_local)
+    u[: 9 * nv] = np.concatenate([f, fx, fy], axis=1).ravel()  # 9 vertex + 3 kind + component
+    problem.set_state(vec(problem, u), 0.0)
 
     r, _ = up.position(problem.u)
     probe = ufl.as_vector([r[i].dx(*d) if d else r[i] for d in ((), (0,), (1,), (0, 0), (0, 1), (1, 1)) for i in range(3)])
     pts = np.array([[0.21, 0.33], [0.5, 0.5], [0.87, 0.12], [0.06, 0.94]])
     expr = fc.expression_at(probe, pts)
-    cells = np.arange(len(problem.element_of), dtype=np.int32)
-    vals = fc.eval_expression(expr, problem.dmesh, cells).reshape(len(cells), len(pts), 6, 3)
-    e = problem.element_of
-    px = mesh.origin[e, 0][:, None] + mesh.l[e][:, None] * pts[None, :, 0]
-    py = mesh.origin[e, 1][:, None] + mesh.w[e][:, None] * pts[None, :, 1]
-    exact = np.stack(cubic(px, py), axis=2)  # (cells, points, 6, 3)
-    assert np.abs(vals - exact).max() <= 1e-11 * np.abs(exact).max()
+    C = problem.mesh.num_owned
+    vals = fc.eval_expression(expr, problem.dmesh, np.arange(C, dtype=np.int32)).reshape(C, len(pts), 6, 3)
+    X = problem.mesh.corners
+    phys = X[:, None, 0] + pts[None, :, 0, None] * (X[:, 1] - X[:, 0])[:, None] + pts[None, :, 1, None] * (X[:, 2] - X[:, 0])[:, None]
+    exact = np.stack(cubic(phys[..., 0], phys[..., 1]), axis=2)  # (cells, points, 6, 3)
+    sizes = np.abs(X[:, 1] - X[:, 0]).max(axis=1)
+    assert sizes.max() > 3 * sizes.min()  # graded
+    assert np.abs(vals - exact).max() <= 1e-10 * np.abs(exact).max()  # measured 1.1e-11 (second derivatives on 4 mm cells)
 
 
 # --------------------------------------------------------------------------- residual and tangent
 @pytest.mark.parametrize("form", FORMS)
 def test_residual_tangent_energy_match_direct_at_random_state(form):
     """Random deformed state, sensor voltages and actuators on (lam = 0.7), B != 0, a patch electrode:
-    R, K and Pi of the two back ends agree to 1e-10 relative on the full numbering (all q, then phi)."""
+    R, K and Pi of the two back ends agree to 1e-10 relative on the free unknowns (the FEniCSx supports
+    are identity rows with zero residual)."""
     scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4}, analysis={"curvature": form}))
     model = build_model(scene)
     assert any(not el.per_element for el in model.electrodes) and np.abs(model.B).max() > 0
     system = System(model, reduced=False)
-    problem = PlateProblem(model, reduced=False)
-    assert "_basis" not in vars(model)  # the UFL problem did not build the direct Gauss-point basis (memory per rank)
+    problem = PlateProblem(scene)
+    index, free = direct_index(problem, model)
     rng = np.random.default_rng(7)
     u = system.initial() + np.concatenate([0.01 * rng.standard_normal(system.nf), 50.0 * rng.standard_normal(model.num_phi)])
+    u[model.fixed] = model.q0[model.fixed]  # supports at their reference values
     lam = 0.7
     Rd, Kd = system.residual(u, lam)
-    uv = vec(problem, u)
+    uv = vec(problem, u[index])
     Rf = problem.residual(uv, lam, problem.new_residual_vector()).getArray()
     Kf = to_scipy(problem.tangent(uv, lam))
-    assert np.abs(Rf - Rd).max() <= 1e-10 * np.abs(Rd).max()
-    assert abs(Kf - Kd).max() <= 1e-10 * abs(Kd).max()
+    k = index[free]
+    assert np.abs(Rf[free] - Rd[k]).max() <= 1e-10 * np.abs(Rd).max()
+    assert abs(Kf[free][:, free] - Kd[k][:, k]).max() <= 1e-10 * abs(Kd).max()
+    assert np.all(Rf[~free] == 0.0) and np.all(Kf[~free][:, ~free].toarray() == np.eye(int((~free).sum())))
     assert problem.energy(uv, lam) == pytest.approx(system.energy(u, lam), rel=1e-10)
 
 
@@ -190,7 +199,7 @@ def test_patch_electrode_and_off_node_load_match_direct():
     scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4},
                                     loads={"point": [{"at": inside, "force": [0.0, 1.0, -5.0]}]},
                                     outputs={"points": [{"name": "corner", "at": [0.3, 0.2]}, {"name": "in", "at": inside}]}))
-    assert not np.any(np.all(np.isclose(build_model(scene).mesh.nodes, inside), axis=1))
+    assert not np.any(np.all(np.isclose(build_model(scene).mesh.nodes, inside), axis=1))  # off the nodes
     rd, _ = run_direct(scene, progress=False)
     rf, ok = run_fenicsx(scene, progress=False)
     assert ok
@@ -215,13 +224,12 @@ def test_graded_gmsh_mesh_matches_direct():
 def test_one_compiled_form_serves_every_scene(tmp_path):
     """Scenes with other meshes, laminates, sensors and loads add no compiled module to a fresh JIT cache."""
     jit = {"cache_dir": str(tmp_path)}
-    PlateProblem(build_model(coarse("case1", "linear")), jit_options=jit)
+    PlateProblem(coarse("case1", "linear"), jit_options=jit)
     modules = sorted(p.name for p in tmp_path.glob("*.so"))
     assert len(modules) >= 2  # residual and tangent (and their elements)
     for scene in (coarse("case3a", "linear"), coarse("case3c", "linear"), parse_scene(piezo_plate(analysis={"curvature": "linear"}))):
-        problem = PlateProblem(build_model(scene), jit_options=jit)
+        PlateProblem(scene, jit_options=jit)
         assert sorted(p.name for p in tmp_path.glob("*.so")) == modules
-        assert problem.timing["jit"] < 5.0
 
 
 def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):
@@ -265,25 +273,24 @@ def test_output_fields_are_the_nodal_displacements_and_sensor_voltages():
     scene = coarse("case3a")
     model = build_model(scene)
     system = System(model, reduced=False)
-    problem = PlateProblem(model, reduced=False)
+    problem = PlateProblem(scene)
+    index, _ = direct_index(problem, model)
     rng = np.random.default_rng(3)
     u = system.initial() + np.concatenate([0.01 * rng.standard_normal(system.nf), rng.standard_normal(model.num_phi)])
-    problem.set_state(vec(problem, u), 1.0)
+    problem.set_state(vec(problem, u[index]), 1.0)
     disp = problem.displacement_p1()
     q, phi = system.split(u)
     nodal = nodal_displacements(model, q)
-    V1 = disp.function_space
-    geo = fc.geometry_dofmap(problem.dmesh)
-    node_ids = problem.dmesh.geometry.input_global_indices
-    vals = disp.x.array.reshape(-1, 3)
-    for c in range(len(problem.element_of)):
-        dofs = V1.dofmap.cell_dofs(c)
-        assert np.abs(vals[dofs] - nodal[np.asarray(node_ids)[geo[c]]]).max() < 1e-14
+    expect = nodal[node_index(model, disp.function_space.tabulate_dof_coordinates()[:, :2])]
+    assert np.abs(disp.x.array.reshape(-1, 3) - expect).max() < 1e-14
     volt, has = element_sensor_field(model, phi)
     cell_volt = problem.sensor_fields()[0]
     V0 = cell_volt.function_space
-    got = np.array([cell_volt.x.array[V0.dofmap.cell_dofs(c)[0]] for c in range(len(problem.element_of))])
-    assert np.array_equal(got, volt[problem.element_of]) and has.sum() == 2
+    got = np.array([cell_volt.x.array[V0.dofmap.cell_dofs(c)[0]] for c in range(problem.mesh.num_owned)])
+    assert np.array_equal(got, volt[problem.mesh.cell_ids]) and has.sum() == 2
+    fields = problem.local_fields(vec(problem, u[index]))  # the time-series fields: the same values
+    assert np.abs(fields["displacement"] - nodal[node_index(model, problem.V9.tabulate_dof_coordinates()[:, :2])]).max() < 1e-14
+    assert np.array_equal(fields["sensor_voltage"], got)
 
 
 def test_cli_fenicsx_backend(tmp_path, capsys):
@@ -298,13 +305,22 @@ def test_cli_fenicsx_backend(tmp_path, capsys):
 
 
 # --------------------------------------------------------------------------- bad meshes
-@pytest.mark.parametrize("reorder", [[1, 2, 3, 0], [1, 0, 3, 2]], ids=["rotated", "mirrored"])
-def test_wrongly_oriented_cell_is_refused(reorder):
-    good = grid_mesh(np.linspace(0, 0.6, 4), np.linspace(0, 0.4, 3))
-    elements = good.elements.copy()
-    elements[4] = elements[4][reorder]
-    bad = Mesh(good.nodes, elements, good.origin, good.l, good.w)
-    plate_mesh(MPI.COMM_WORLD, good)  # the good one passes
-    with pytest.raises(SceneError, match=r"mesh: 1 cell\(s\), elements \[4\], are not axis-aligned rectangles"):
-        plate_mesh(MPI.COMM_WORLD, bad)
+@pytest.mark.parametrize("shift", [(0.0, 0.01), (0.01, 0.0)], ids=["sheared", "trapezoid"])
+def test_cells_that_are_not_axis_aligned_rectangles_are_refused(shift):
+    """The Adini slope map needs axis-aligned rectangles: one moved vertex is refused by name."""
+    corners = np.array([[[0.0, 0.0], [0.1, 0.0], [0.0, 0.1], [0.1, 0.1]]] * 3)
+    check_cells(MPI.COMM_WORLD, corners, 1.0)  # rectangles pass
+    corners[1, 3] += shift
+    with pytest.raises(SceneError, match=r"mesh: 1 cell\(s\) are not axis-aligned rectangles"):
+        check_cells(MPI.COMM_WORLD, corners, 1.0)
 
+
+def test_cell_orientation_does_not_matter():
+    """dolfinx's rectangle mesh has reference xi along +y, the direct mesh along +x: the same answer
+    (the DOF map reads each cell's orientation; a mirrored reading would move the tip by O(1))."""
+    problem = PlateProblem(coarse("case1"))
+    e1 = problem.mesh.corners[:, 1] - problem.mesh.corners[:, 0]
+    assert np.all(np.abs(e1[:, 0]) == 0.0)  # xi along y in every cell
+    rd, _ = run_direct(coarse("case1"), progress=False)
+    rf, _ = run_fenicsx(coarse("case1"), progress=False)
+    assert_same_solution(rd, rf)

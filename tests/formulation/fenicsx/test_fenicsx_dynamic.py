@@ -20,8 +20,8 @@ pytest.importorskip("dolfinx")
 
 from formulation.fenicsx.run import run_fenicsx  # noqa: E402
 from formulation.physics.scene import load_scene  # noqa: E402
-from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command  # noqa: E402
 from formulation.results import history_table  # noqa: E402
+from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command  # noqa: E402
 from verification.direct.run import run_direct  # noqa: E402
 
 SCENE = "verification/paper/scenes/case4.toml"

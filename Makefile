@@ -1,4 +1,5 @@
-# Two commands do everything: `make demo` and `make test` (both run the idempotent set-up first).
+# Two commands do everything: `make demo` (paper case 1 on the FEniCSx product, cross-checked against the
+# direct reference) and `make test` (both run the idempotent set-up first).
 PY := .venv/bin/python
 export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
@@ -12,7 +13,7 @@ setup:
 	@bash tools/setup.sh
 
 demo: setup
-	$(PY) -m verification.paper.case1 --out results/case1
+	$(PY) -m verification.demo --out results/demo
 
 test: setup
 	$(PY) -m verification --quick --out results/verification-quick

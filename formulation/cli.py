@@ -1,6 +1,6 @@
 """``ancf-plate``: run and check scene files.
 
-    ancf-plate run SCENE.toml [--backend direct|fenicsx] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
+    ancf-plate run SCENE.toml [--backend fenicsx|direct] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
     ancf-plate check SCENE.toml
     ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
     ancf-plate verify [--quick] [--out reports]   (same as python -m verification)
@@ -12,16 +12,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from formulation.physics.scene import SceneError, load_scene
+from formulation.results import summary_lines
+from meshes import element_patches, mesh_for_scene
+from meshes.gmsh_mesh import write_mesh_files
 
 BACKENDS = ("direct", "fenicsx")
 
 
 def _describe(scene):
     """What the scene contains and what the solve will build."""
-    from meshes import element_patches, mesh_for_scene
-
     mesh = mesh_for_scene(scene)
     cover = element_patches(mesh, scene.patches)
     kind = f"structured mesh {scene.mesh.nx} x {scene.mesh.ny}" if scene.mesh.mesher == "structured" else "gmsh mesh"
@@ -71,13 +73,14 @@ def _describe(scene):
     return lines
 
 
-def main(argv=None):
+def _parser():
     parser = argparse.ArgumentParser(prog="ancf-plate", description="ANCF piezoelectric laminated plate solver")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="solve a scene")
     run.add_argument("scene")
-    run.add_argument("--backend", choices=BACKENDS, default="direct")
-    run.add_argument("--out", default=None, help="directory for result.json and plate.vtu")
+    run.add_argument("--backend", choices=BACKENDS, default="fenicsx",
+                     help="fenicsx (default: the product, dolfinx + PETSc, MPI) or direct (the NumPy/Numba reference)")
+    run.add_argument("--out", default=None, help="directory for result.json and the field files")
     run.add_argument("--curvature", choices=("exact", "simplified", "linear"), default=None,
                      help="override [analysis] curvature")
     run.add_argument("--quiet", action="store_true", help="no per-step progress")
@@ -87,55 +90,66 @@ def main(argv=None):
     msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
     msh.add_argument("scene")
     msh.add_argument("-o", "--output", default="mesh.msh", help="gmsh file (.msh); .vtu and .png are written beside it")
-    ver = sub.add_parser("verify", help="run the verification checks and studies, write reports/verification.md")
+    ver = sub.add_parser("verify", help="run the verification checks and studies, write a report")
     ver.add_argument("--quick", action="store_true", help="the CI subset")
     ver.add_argument("--out", default="reports")
-    args = parser.parse_args(argv)
-    if args.command == "verify":
-        from verification.report import main as verify_main
-        return verify_main((["--quick"] if args.quick else []) + ["--out", args.out])
+    return parser
 
-    try:
-        overrides = {"analysis": {"curvature": args.curvature}} if getattr(args, "curvature", None) else None
-        scene = load_scene(args.scene, overrides)
-        if args.command == "check":
-            print("\n".join(_describe(scene)))
-            return 0
-        if args.command == "mesh":
-            from meshes.gmsh_mesh import write_mesh_files
-            mesh, paths = write_mesh_files(scene, args.output)
-            print(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes; wrote {', '.join(map(str, paths))}")
-            return 0
-        from meshes import mesh_for_scene
-        mesh_for_scene(scene)  # mesh-dependent checks before any work
-    except SceneError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
 
-    from formulation.results import summary_lines
-    from verification.direct.run import run_direct
-
+def _solve(args, scene):
+    """(result, ok) from the chosen back end.  Each back end is imported only when chosen: a FEniCSx run
+    loads no direct back-end module (nor numba), a direct run no dolfinx (tests/test_independence.py)."""
     if args.backend == "fenicsx":
         from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
-        try:
-            result, ok = run_fenicsx(scene, out=args.out, progress=not args.quiet,
-                                     petsc_options=parse_petsc_options(args.petsc_options))
-        except SceneError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+
+        return run_fenicsx(scene, out=args.out, progress=not args.quiet, petsc_options=parse_petsc_options(args.petsc_options))
+    if args.petsc_options:
+        raise SceneError("--petsc-options: only the fenicsx backend uses PETSc options (--backend direct was given)")
+    from verification.direct.run import run_direct
+
+    mesh_for_scene(scene)  # mesh-dependent checks before any work
+    return run_direct(scene, out=args.out, progress=not args.quiet)
+
+
+def _run(args):
+    overrides = {"analysis": {"curvature": args.curvature}} if args.curvature else None
+    scene = load_scene(args.scene, overrides)
+    result, ok = _solve(args, scene)
+    if result.get("mpi", {}).get("ranks", 1) > 1:
         from mpi4py import MPI
+
         if MPI.COMM_WORLD.rank:  # under mpirun only rank 0 reports
             return 0 if ok else 1
-    else:
-        result, ok = run_direct(scene, out=args.out, progress=not args.quiet)
     print("\n".join(summary_lines(result)))
     if args.out:
-        fields = "plate.xdmf" if args.backend == "fenicsx" else "plate.vtu"
-        print(f"  wrote {args.out}/result.json" + (f" and {fields}" if result["steps"] else ""))
+        written = [f for f in ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv")
+                   if (Path(args.out) / f).exists()]
+        print(f"  wrote {', '.join(written)} in {args.out}")
     if not ok:
         print(f"error: {result['solver']['message']}", file=sys.stderr)
         return 1
     return 0
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    if args.command == "verify":
+        from verification.report import main as verify_main  # the evidence, only when asked for
+
+        return verify_main((["--quick"] if args.quick else []) + ["--out", args.out])
+    try:
+        if args.command == "run":
+            return _run(args)
+        scene = load_scene(args.scene)
+        if args.command == "check":
+            print("\n".join(_describe(scene)))
+            return 0
+        mesh, paths = write_mesh_files(scene, args.output)
+        print(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes; wrote {', '.join(map(str, paths))}")
+        return 0
+    except SceneError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

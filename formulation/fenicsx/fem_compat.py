@@ -116,7 +116,9 @@ def mixed_element(elements):
 
 
 def function_space(mesh, element):
-    return fem.FunctionSpace(mesh, element) if LEGACY else fem.functionspace(mesh, element)
+    """A function space (dolfinx JIT-compiles its element and DOF layout on first use: quiet_build)."""
+    with quiet_build():
+        return fem.FunctionSpace(mesh, element) if LEGACY else fem.functionspace(mesh, element)
 
 
 def tabulate_legendre(degree, points):

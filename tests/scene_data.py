@@ -34,3 +34,10 @@ def piezo_plate(**changes):
         else:
             data[key] = val
     return data
+
+
+def gmsh_piezo_plate():
+    """PIEZO_PLATE on a graded gmsh mesh with an off-node point load (every FEniCSx data path at once)."""
+    data = piezo_plate(loads={"point": [{"at": [0.27, 0.13], "force": [0.0, 1.0, -5.0]}]})
+    data["mesh"] = {"mesher": "gmsh", "size": 0.05, "grading": [0.5, 2.0]}
+    return data

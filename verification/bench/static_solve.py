@@ -8,9 +8,9 @@ OMP_NUM_THREADS=1) so that its peak memory (ru_maxrss, per rank) is its own.  Pr
 of the whole run (model, set-up, solve), of the solve alone, peak memory, Newton iterations, the
 largest relative difference of the point-A displacements over all load steps from the direct
 back end's and from the serial FEniCSx run's (parallel = serial to 1e-8), the fitted exponent of
-solve time vs elements.  The FEniCSx set-up time is split into the direct model build (every rank
-builds the per-element laminate, load and support data of the whole mesh, not its Gauss-point
-basis) and the rest.  ``--write-fields`` also writes the partitioned XDMF.
+solve time vs elements.  The FEniCSx set-up (mesh, per-cell data, DOF map, forms: each rank only its
+own cells) is its own column; the direct back end's model build is timed apart.
+``--write-fields`` also writes the partitioned XDMF.
 """
 
 from __future__ import annotations
@@ -77,12 +77,9 @@ def worker(args):
         from mpi4py import MPI
 
         from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
-        from verification.direct.model import build_model
 
         comm = MPI.COMM_WORLD
-        build_model(scene)
-        t_model = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX)
-        t0 = time.perf_counter()
+        t_model = 0.0  # FEniCSx builds its own problem from the scene (in its set-up time)
         result, ok = run_fenicsx(scene, out=args.fields, progress=False, comm=comm,
                                  petsc_options=parse_petsc_options(args.petsc_options))
         ranks, rss = comm.size, comm.gather(peak_rss_mb())

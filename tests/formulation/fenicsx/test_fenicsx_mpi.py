@@ -12,7 +12,8 @@ import pytest
 pytest.importorskip("dolfinx")
 
 from formulation.fenicsx.run import run_fenicsx  # noqa: E402
-from formulation.physics.scene import load_scene  # noqa: E402
+from formulation.physics.scene import load_scene, parse_scene  # noqa: E402
+from tests.scene_data import gmsh_piezo_plate  # noqa: E402
 
 SCENE = "verification/paper/scenes/case3a.toml"
 
@@ -47,3 +48,30 @@ def test_two_ranks_give_the_serial_answer(tmp_path):
     for layer, sv in ser["sensor_voltages"].items():
         a, b = np.array(sv["voltages"]), np.array(par["sensor_voltages"][layer]["voltages"])
         assert np.abs(b - a).max() <= 1e-8 * np.abs(a).max()
+
+
+def test_two_ranks_on_a_graded_gmsh_mesh_with_a_patch_electrode(tmp_path):
+    """gmsh pipeline through dolfinx's gmsh I/O, a patch electrode (one unknown owned by rank 0 over cells of
+    both ranks), an off-node point load located by the bounding-box tree: 2 ranks = serial to 1e-8."""
+    pytest.importorskip("gmsh")
+    code = ("import json, sys; from formulation.physics.scene import parse_scene; from tests.scene_data import gmsh_piezo_plate; "
+            "from formulation.fenicsx.run import run_fenicsx; "
+            "r, ok = run_fenicsx(parse_scene(gmsh_piezo_plate()), progress=False); "
+            "import mpi4py.MPI as M; M.COMM_WORLD.rank or open(sys.argv[1], 'w').write(json.dumps(r)); sys.exit(0 if ok else 1)")
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    out = tmp_path / "par.json"
+    proc = subprocess.run(mpirun_command(2) + [sys.executable, "-c", code, str(out)], capture_output=True, text=True,
+                          env=env, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    par = json.loads(out.read_text())
+    ser = json.loads(json.dumps(run_fenicsx(parse_scene(gmsh_piezo_plate()), progress=False)[0]))
+    assert min(par["mpi"]["cells_per_rank"]) > 0
+    assert "patch" in {sv["electrode"] for sv in ser["sensor_voltages"].values()}
+    assert par["solver"]["newton_iterations"] == ser["solver"]["newton_iterations"]
+    for pp, ps in zip(par["steps"][-1]["points"], ser["steps"][-1]["points"], strict=True):
+        a, b = np.array(ps["displacement"]), np.array(pp["displacement"])
+        assert np.linalg.norm(b - a) <= 1e-8 * np.linalg.norm(a), pp["name"]
+    for layer, sv in ser["sensor_voltages"].items():
+        assert par["sensor_voltages"][layer]["elements"] == sv["elements"]
+        a, b = np.array(sv["voltages"]), np.array(par["sensor_voltages"][layer]["voltages"])
+        assert np.abs(b - a).max() <= 1e-8 * np.abs(a).max(), layer

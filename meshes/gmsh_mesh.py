@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from formulation.physics.scene import EDGES, SceneError
-from meshes.structured import Mesh
+from meshes.structured import Mesh, element_patches, scene_mesh
 
 PLATE = "plate"
 PLATE_TAG = 1
@@ -414,8 +414,6 @@ def cell_tags(mesh, patches):
     physical tag); a cell covered by several patches (top and bottom stacks overlapping)
     gets one tag per combination from 2 + len(patches) on, named "a+b".
     """
-    from meshes.structured import element_patches
-
     cover = element_patches(mesh, patches)
     names = {PLATE: PLATE_TAG}
     names.update({p.name: PLATE_TAG + 1 + k for k, p in enumerate(patches)})
@@ -435,7 +433,6 @@ def write_vtu(mesh, patches, path):
     import meshio
 
     values, _ = cell_tags(mesh, patches)
-    from meshes.structured import element_patches
 
     cover = element_patches(mesh, patches)
     cell_data = {"patch_tag": [values], "element": [np.arange(mesh.num_elements)]}
@@ -500,8 +497,6 @@ def write_mesh_files(scene, msh):
     if scene.mesh.mesher == "gmsh":
         mesh = gmsh_mesh(scene, msh=msh)
     else:
-        from meshes.structured import scene_mesh
-
         grid = scene_mesh(scene)
         spec = replace(scene.mesh, mesher="gmsh", snap_points=False)
         mesh = gmsh_mesh(replace(scene, mesh=spec), msh=msh)

@@ -13,9 +13,15 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from formulation.physics.scene import parse_scene
+from formulation.fenicsx import run_fenicsx
+from formulation.physics.scene import load_scene, parse_scene
 from verification.analytic.references import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
-from verification.paper import SCENES
+from verification.direct.model import build_model
+from verification.direct.post import strains_at
+from verification.direct.run import run_direct
+from verification.direct.static import solve_static
+from verification.paper import SCENES, case1
+from verification.peers import exudyn as peer_exudyn
 
 
 @dataclass
@@ -60,11 +66,7 @@ def check(quick=False):
 
 def _run(scene, backend="direct"):
     """Solve a scene with one back end; (result, wall seconds); a failed solve raises."""
-    if backend == "fenicsx":
-        from formulation.fenicsx import run_fenicsx as runner
-    else:
-        from verification.direct.run import run_direct as runner
-
+    runner = run_fenicsx if backend == "fenicsx" else run_direct
     t0 = time.perf_counter()
     result, ok = runner(scene, progress=False)
     if not ok:
@@ -110,8 +112,6 @@ def bimorph_scene(voltage, nx, length=0.5, width=1e-3, unimorph=False, steps=8, 
 
 def free_curvature(scene):
     """CLT curvature and strain of the scene's (only) laminated stack."""
-    from verification.direct.model import build_model
-
     model = build_model(scene)
     sec = next(s for c, s in model.sections.items() if c)
     return laminate_free_curvature(sec.A, sec.B, sec.D, model.n_act[0], model.m_act[0])
@@ -120,8 +120,6 @@ def free_curvature(scene):
 # --------------------------------------------------------------------------- the checks
 @check(quick=True)
 def case1_vs_abaqus():
-    from verification.paper import case1
-
     out = []
     tips = {}
     for form in ("exact", "simplified"):
@@ -194,10 +192,6 @@ def small_voltage_laminate_theory():
     The voltage is small enough for geometric linearity: at 1 V these compliant strips rotate by
     ~0.02 rad and the tiny unimorph membrane strain (2.7e-6) is then resolved only on fine meshes
     (24% off at 16 elements, 2e-5 at 64: membrane locking of the cubic element under rotation)."""
-    from verification.direct.model import build_model
-    from verification.direct.post import strains_at
-    from verification.direct.static import solve_static
-
     out = []
     for unimorph in (False, True):
         scene = bimorph_scene(1e-4, 16, width=0.05, unimorph=unimorph, steps=1)
@@ -237,8 +231,6 @@ def first_frequency_scene(time_step=None, end_periods=4.2, nx=8):
 @check(quick=True)
 def first_frequency():
     """Free vibration of a nu = 0 strip: period from zero crossings against Euler-Bernoulli."""
-    from verification.direct.run import run_direct
-
     scene, period = first_frequency_scene()
     t0 = time.perf_counter()
     result, ok = run_direct(scene, progress=False)
@@ -268,8 +260,6 @@ def corner_plate_scene(nx=6, ny=4, force=-20.0):
 @check(quick=True)
 def exudyn_peer():
     """Exudyn's ObjectANCFThinPlate on the same meshes and nodal loads (optional extra)."""
-    from verification.peers import exudyn as peer_exudyn
-
     if not peer_exudyn.available():
         raise SkipCheck("Exudyn is not installed (optional extra: pip install exudyn; no wheel for every Python)")
     cases = [("paper case 1 (48 el.)", load_case1(), "tip"), ("elastica strip, PL^2/EI = 5 (16 el.)", elastica_scene(5.0, 16), "tip"),
@@ -286,9 +276,6 @@ def exudyn_peer():
 
 
 def load_case1():
-    from formulation.physics.scene import load_scene
-    from verification.paper import case1
-
     return load_scene(case1.SCENE)
 
 
@@ -314,7 +301,6 @@ def agreement_checks(cases):
 
 def _scene_file(case, **over):
 
-    from formulation.physics.scene import load_scene
 
     return load_scene(SCENES / f"{case}.toml", over or None)
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from formulation.physics import shape
+from verification.direct.kinematics import epsilon_m, kappa
+from verification.direct.model import DERIVS
 
 
 def point_displacement(model, q, at):
@@ -47,9 +49,6 @@ def nodal_displacements(model, q):
 
 def strains_at(model, q, at):
     """Membrane strain eps_m and curvature kappa (model's curvature form) at a point of the plate."""
-    from verification.direct.kinematics import epsilon_m, kappa
-    from verification.direct.model import DERIVS
-
     mesh = model.mesh
     e, xi, eta = mesh.locate(at)
     tab = shape.tabulate(np.array([xi]), np.array([eta]), mesh.l[e:e + 1], mesh.w[e:e + 1])

@@ -13,6 +13,9 @@ import time
 
 import numpy as np
 
+from formulation.physics import shape
+from meshes.structured import element_patches, scene_mesh
+
 
 def available():
     try:
@@ -30,7 +33,6 @@ def solve_static_exudyn(scene, newton_tolerance=1e-10):
 
     if scene.has_piezo:
         raise ValueError("the Exudyn peer is mechanical only; the scene has piezo layers")
-    from meshes.structured import element_patches, scene_mesh
 
     mesh = scene_mesh(scene)
     cover = element_patches(mesh, scene.patches)
@@ -79,7 +81,6 @@ def solve_static_exudyn(scene, newton_tolerance=1e-10):
     out = {}
     for p in scene.outputs:
         e, xi, eta = mesh.locate(p.at)
-        from formulation.physics import shape
 
         vals = shape.tabulate(np.array([xi]), np.array([eta]), mesh.l[e:e + 1], mesh.w[e:e + 1])[""][0, 0]
         q = np.array([mbs.GetNodeOutput(nodes[k], exu.OutputVariableType.Coordinates) for k in mesh.elements[e]])

@@ -13,10 +13,15 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from formulation.fenicsx import run_fenicsx
 from formulation.physics.scene import parse_scene
 from verification.analytic.references import elastica_tip, roll_up_tip
-from verification.checks import bimorph_scene, elastica_scene, free_curvature
-from verification.paper import SCENES
+from verification.checks import _run, bimorph_scene, elastica_scene, first_frequency_scene, free_curvature
+from verification.direct.model import build_model
+from verification.direct.post import point_displacement
+from verification.direct.run import run_direct
+from verification.direct.static import SolveError, solve_static
+from verification.paper import SCENES, case1
 
 
 def condition_estimate(K):
@@ -31,9 +36,6 @@ def condition_estimate(K):
 
 def run_direct_study(scene):
     """Solve statically; (result, wall, final tangent) or (None, wall, None) with the failure message."""
-    from verification.direct.model import build_model
-    from verification.direct.static import SolveError, solve_static
-
     t0 = time.perf_counter()
     model = build_model(scene)
     try:
@@ -46,8 +48,6 @@ def run_direct_study(scene):
 
 
 def tip_of(res, name_index=0):
-    from verification.direct.post import point_displacement
-
     q = res.system.split(res.u)[0]
     return point_displacement(res.system.model, q, res.system.model.scene.outputs[name_index].at)
 
@@ -72,7 +72,6 @@ def work_precision(meshes=(4, 8, 16, 32)):
         err = math.hypot(0.5 + d[0] - x, d[2] - z) / 0.5
         rows.append(dict(case="bimorph roll-up, full circle", backend="direct", mesh=f"{nx} x 1", form="exact", result=d[2],
                          reference=z, reference_kind="analytic (circle)", error=err, wall=wall, newton=sum(res.iterations)))
-    from verification.checks import _run
 
     for nx in meshes:  # the FEniCSx back end on the same meshes (same discretisation, other implementation)
         result, wall = _run(elastica_scene(5.0, nx), "fenicsx")
@@ -80,7 +79,6 @@ def work_precision(meshes=(4, 8, 16, 32)):
         rows.append(dict(case="elastica PL^2/EI = 5", backend="fenicsx", mesh=f"{nx} x 1", form="exact", result=d[2],
                          reference=z5, reference_kind="analytic (elastica)", error=abs(d[2] - z5) / z5, wall=wall,
                          newton=sum(result["solver"]["newton_iterations"])))
-    from verification.paper import case1
 
     for nx in meshes + (48,):
         uz, wall, its = case1.tip_deflection("exact", nx)
@@ -113,8 +111,6 @@ def stability(quick=False):
                          cutbacks=res.cutbacks, newton=sum(res.iterations), cond=condition_estimate(K) if K is not None else None,
                          result=float(d[2]) if ok else None, error=err, wall=wall, message=msg))
         if fenicsx:
-            from formulation.fenicsx import run_fenicsx
-
             t0 = time.perf_counter()
             result, fok = run_fenicsx(scene, progress=False)
             sol = result["solver"]
@@ -158,9 +154,6 @@ def case3b_scene(ratio, nx=12, ny=6):
 
 def dynamic_time_steps(quick=False):
     """Free vibration of a strip with time steps from 1e-5 to 1e-1 s: period error and energy drift."""
-    from verification.checks import first_frequency_scene
-    from verification.direct.run import run_direct
-
     rows = []
     for dt in ((1e-3, 1e-2) if quick else (1e-5, 1e-4, 1e-3, 1e-2, 1e-1)):
         scene, period = first_frequency_scene(dt, end_periods=2.2 if dt >= 1e-4 else 0.3)
@@ -179,9 +172,6 @@ def dynamic_time_steps(quick=False):
 
 def large_amplitude_free_vibration(alpha=0.5, periods=5):
     """A strip released from a large static deflection (P L^2/EI = alpha, w/L ~ 0.16): energy drift per rho_inf."""
-    from verification.checks import first_frequency_scene
-    from verification.direct.run import run_direct
-
     rows = []
     base, period = first_frequency_scene(end_periods=periods)
     raw = base.raw

@@ -3,23 +3,24 @@
 Element.  The 12-DOF Adini rectangle of formulation.physics.shape on the reference square, as one custom
 basix element: per vertex (basix order (0,0),(1,0),(0,1),(1,1)) the DOFs value, d/dxi, d/deta.
 It is *discontinuous* (every cell has its own 12 coefficients per component, blocked 3 times for
-r in R^3): dolfinx holds the element-local coordinates q_e, and the physical global coordinates
-q = [r, r_x, r_y per node] (verification.direct numbering) map onto them by the paper's Boolean
-assembly with slope scaling (eqs. 49-53),
+r in R^3): dolfinx holds the element-local coordinates q_e, and the physical vertex coordinates
+q = [r, r_x, r_y per vertex] (a dolfinx vertex space) map onto them by the paper's Boolean assembly
+with slope scaling (eqs. 49-53), read from each cell's edge vectors e1, e2,
 
-    q_e = P_e q,   (d/dxi, d/deta DOFs) = (l r_x, w r_y)   (formulation.physics.shape.dof_scaling),
+    q_e = P_e q,   (d/dxi, d/deta DOFs) = (e1 . grad r, e2 . grad r) = (l r_x, w r_y) for xi along +x,
 
 which is exact on graded meshes too, where shared reference-scaled slopes would not be.  The
-mapping P lives in verification/fenicsx; here the cell is just the Adini element.  Why one
+mapping P lives in formulation/fenicsx/dofs.py; here the cell is just the Adini element.  Why one
 discontinuous element and not value / d/dxi / d/deta sub-elements: FFCx generates code per
 (argument component, derivative) pair, and the split element's tangent of the exact curvature
 became 4.3 MB of C that gcc -O2 had not compiled after 14 CPU minutes; this one is 0.7 MB and
-compiles in 15-30 s (verification/fenicsx_compare.py measures it).
+compiles in 15-30 s (verification/bench/compile.py measures it).
 
 A DG0 field with one value per sensor slot holds the sensor voltages (one per element electrode;
 P ties a patch electrode's cells to one unknown).
 
-Potential (per unit reference area, DIGEST secs. 3-6; verification/direct/model.py is the twin):
+Potential (per unit reference area, DIGEST secs. 3-6; the direct back end, verification/direct/, computes
+the same potential with its own code):
 
     Pi = int [ psi(eps_m, kappa; lam, phi) + lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2 ] dA - lam F.q
 
@@ -32,15 +33,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import ufl
+from dolfinx import fem
 
 from formulation.fenicsx import fem_compat as fc
 from formulation.physics import shape
+from formulation.physics.scene import CURVATURE_FORMS
 
 #: basix quadrilateral vertex v = (0,0),(1,0),(0,1),(1,1) is paper node BASIX_TO_PAPER[v] + 1
 BASIX_TO_PAPER = (0, 1, 3, 2)
 #: reference vertex coordinates in basix order
 BASIX_VERTICES = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
-CURVATURE_FORMS = ("exact", "simplified", "linear")
 
 
 # --------------------------------------------------------------------------- element
@@ -79,9 +81,9 @@ def plate_element(slots):
 # --------------------------------------------------------------------------- coefficients
 @dataclass
 class PlateData:
-    """Per-element data (DG0) and the load factor: every scene-dependent number of the form.
+    """Per-cell data (DG0) and the load factor: every scene-dependent number of the form.
 
-    Filled from the direct model's arrays, so one compiled form serves every scene.
+    Filled from formulation.physics.section_data per cell, so one compiled form serves every scene.
     """
 
     A: object  # (3, 3) membrane stiffness
@@ -105,8 +107,6 @@ class PlateData:
 
 def plate_data(mesh, slots):
     """Zero-initialised DG0 functions (scalar, vector, 3x3, per sensor slot) and the load factor."""
-    from dolfinx import fem
-
     shapes = {k: (s if s is not None else (slots,)) for k, s in PlateData.SHAPES.items()}
     spaces = {s: fc.function_space(mesh, fc.standard_element("DG", 0, s)) for s in set(shapes.values())}
     funcs = {k: fem.Function(spaces[s], name=k) for k, s in shapes.items()}
@@ -145,7 +145,7 @@ def kappa(r, form, n0):
 
 
 def psi(eps, kap, A, B, D, n_e, m_e):
-    """Mechanical + piezo-coupling enthalpy per unit area (verification.direct.kinematics.psi)."""
+    """Mechanical + piezo-coupling enthalpy per unit area (formulation.physics.section_data gives the data)."""
     # psi = 1/2 eps.A eps - eps.B kappa + 1/2 kappa.D kappa - eps.N_E + kappa.M_E
     return (0.5 * ufl.dot(eps, A * eps) - ufl.dot(eps, B * kap) + 0.5 * ufl.dot(kap, D * kap)
             - ufl.dot(eps, n_e) + ufl.dot(kap, m_e))

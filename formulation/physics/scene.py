@@ -317,31 +317,68 @@ def _side(tab, key, where, materials):
 
 
 def parse_scene(data, path=""):
-    """Validate a scene dict (as read from TOML) and return a :class:`Scene`."""
-    _check_keys(
-        data,
-        ("title", "plate", "materials", "laminate", "patches", "mesh", "boundary", "loads", "histories", "analysis", "outputs"),
-        "",
-        required=("title", "plate", "materials", "laminate", "mesh"),
+    """Validate a scene dict (as read from TOML) and return a :class:`Scene`.
+
+    The steps run in this order (the first problem found is the one reported): top-level keys and
+    title, plate, materials, laminate, patches, mesh, boundary, histories, loads, analysis,
+    outputs, then what the scene as a whole needs (a support, a load).
+    """
+    _top_level(data)
+    L, W = _plate(data["plate"])
+    materials = _materials(data["materials"])
+    base = _base(data["laminate"], materials)
+    patches = _patches(data.get("patches", []), materials, L, W)
+    mesh = _mesh_spec(data["mesh"])
+    supports = _boundary(data.get("boundary", {}))
+    histories = _histories(data.get("histories", {}))
+    point_loads = _loads(data.get("loads", {}), L, W)
+    analysis = _analysis(data.get("analysis", {}))
+    _check_histories(analysis, patches, point_loads, histories, materials, base)
+    outputs = _outputs(data.get("outputs", {}), L, W)
+    _check_supported_and_loaded(supports, point_loads, patches)
+    return Scene(
+        title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
+        mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
+        analysis=analysis, outputs=tuple(outputs), histories=histories, path=str(path), raw=data,
     )
+
+
+TOP_LEVEL = ("title", "plate", "materials", "laminate", "patches", "mesh", "boundary", "loads", "histories", "analysis",
+             "outputs")
+
+
+def _top_level(data):
+    """The top-level tables (the required ones present) and the title."""
+    _check_keys(data, TOP_LEVEL, "", required=("title", "plate", "materials", "laminate", "mesh"))
     if not isinstance(data["title"], str):
         raise SceneError("title: must be a string")
-    _check_keys(data["plate"], ("length", "width"), "plate", required=("length", "width"))
-    L = _number(data["plate"], "length", "plate", positive=True)
-    W = _number(data["plate"], "width", "plate", positive=True)
 
-    if not isinstance(data["materials"], dict) or not data["materials"]:
+
+def _plate(tab):
+    """[plate]: (length, width)."""
+    _check_keys(tab, ("length", "width"), "plate", required=("length", "width"))
+    return _number(tab, "length", "plate", positive=True), _number(tab, "width", "plate", positive=True)
+
+
+def _materials(tab):
+    """[materials.NAME] tables: {name: Material}."""
+    if not isinstance(tab, dict) or not tab:
         raise SceneError("materials: must define at least one material table")
-    materials = {name: _material(name, tab) for name, tab in data["materials"].items()}
+    return {name: _material(name, mat) for name, mat in tab.items()}
 
-    _check_keys(data["laminate"], ("base",), "laminate", required=("base",))
-    base = _layer(data["laminate"]["base"], "laminate.base", materials, allow_roles=False)
 
-    patches = []
-    raw_patches = data.get("patches", [])
-    if not isinstance(raw_patches, list):
+def _base(tab, materials):
+    """[laminate] base: the base layer (material and thickness only)."""
+    _check_keys(tab, ("base",), "laminate", required=("base",))
+    return _layer(tab["base"], "laminate.base", materials, allow_roles=False)
+
+
+def _patches(raw, materials, L, W):
+    """[[patches]]: the list of Patch, names unique, on the plate, not conflicting where they overlap."""
+    if not isinstance(raw, list):
         raise SceneError("patches: must be an array of tables ([[patches]])")
-    for i, tab in enumerate(raw_patches):
+    patches = []
+    for i, tab in enumerate(raw):
         where = f"patches[{i}]"
         _check_keys(tab, ("name", "x", "y", "top", "bottom"), where, required=("name", "x", "y"))
         name = tab["name"]
@@ -355,41 +392,51 @@ def parse_scene(data, path=""):
             raise SceneError(f"{where}: a patch needs a top or a bottom layer")
         patches.append(Patch(name, _interval(tab, "x", where, 0.0, L), _interval(tab, "y", where, 0.0, W), top, bottom))
     _check_overlaps(patches)
+    return patches
 
-    mesh = _mesh_spec(data["mesh"])
 
-    bnd = data.get("boundary", {})
-    _check_keys(bnd, ("clamped", "pinned"), "boundary")
+def _boundary(tab):
+    """[boundary]: {"clamped": edges, "pinned": edges}."""
+    _check_keys(tab, ("clamped", "pinned"), "boundary")
     supports = {}
     for kind in ("clamped", "pinned"):
-        edges = bnd.get(kind, [])
+        edges = tab.get(kind, [])
         if not isinstance(edges, list) or any(e not in EDGES for e in edges):
             raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {edges!r}")
         supports[kind] = tuple(edges)
+    return supports
 
-    histories = {}
-    raw_hist = data.get("histories", {})
-    if not isinstance(raw_hist, dict):
+
+def _histories(raw):
+    """[histories.NAME] tables: {name: History}."""
+    if not isinstance(raw, dict):
         raise SceneError("histories: must be a table of [histories.NAME] tables")
-    for name, tab in raw_hist.items():
+    histories = {}
+    for name, tab in raw.items():
         _check_keys(tab, tuple(tab), f"histories.{name}")
 
         def error(key, msg, name=name):
             raise SceneError(f"histories.{name}.{key}: {msg}")
         histories[name] = parse_history(name, tab, error)
+    return histories
 
-    loads = data.get("loads", {})
-    _check_keys(loads, ("point",), "loads")
+
+def _loads(tab, L, W):
+    """[[loads.point]]: the list of PointLoad (on the plate)."""
+    _check_keys(tab, ("point",), "loads")
     point_loads = []
-    for i, tab in enumerate(loads.get("point", [])):
+    for i, ld in enumerate(tab.get("point", [])):
         where = f"loads.point[{i}]"
-        _check_keys(tab, ("at", "force", "history"), where, required=("at", "force"))
-        history = tab.get("history", "constant")
-        point_loads.append(PointLoad(_point_on_plate(tab, "at", where, L, W), _vector(tab, "force", where, 3), history))
+        _check_keys(ld, ("at", "force", "history"), where, required=("at", "force"))
+        history = ld.get("history", "constant")
+        point_loads.append(PointLoad(_point_on_plate(ld, "at", where, L, W), _vector(ld, "force", where, 3), history))
+    return point_loads
 
-    an = data.get("analysis", {})
+
+def _analysis(an):
+    """[analysis]: the Analysis (static settings, and the dynamic ones for kind = "dynamic")."""
     _check_keys(an, tuple(Analysis.__dataclass_fields__), "analysis")
-    analysis = Analysis(
+    return Analysis(
         kind=_choice(an, "kind", "analysis", ("static", "dynamic"), "static"),
         curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
         load_steps=_integer(an, "load_steps", "analysis", 10),
@@ -401,26 +448,25 @@ def parse_scene(data, path=""):
         linear_solver=_choice(an, "linear_solver", "analysis", ("direct", "iterative"), "direct"),
         **_dynamic_settings(an),
     )
-    _check_histories(analysis, patches, point_loads, histories, materials, base)
 
-    outs = data.get("outputs", {})
-    _check_keys(outs, ("points",), "outputs")
+
+def _outputs(tab, L, W):
+    """[[outputs.points]]: the list of OutputPoint (on the plate)."""
+    _check_keys(tab, ("points",), "outputs")
     outputs = []
-    for i, tab in enumerate(outs.get("points", [])):
+    for i, pt in enumerate(tab.get("points", [])):
         where = f"outputs.points[{i}]"
-        _check_keys(tab, ("name", "at"), where, required=("name", "at"))
-        outputs.append(OutputPoint(str(tab["name"]), _point_on_plate(tab, "at", where, L, W)))
+        _check_keys(pt, ("name", "at"), where, required=("name", "at"))
+        outputs.append(OutputPoint(str(pt["name"]), _point_on_plate(pt, "at", where, L, W)))
+    return outputs
 
+
+def _check_supported_and_loaded(supports, point_loads, patches):
+    """A static solution needs a support, and something must load the plate."""
     if not supports["clamped"] and not supports["pinned"]:
         raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
     if not point_loads and not any(lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
         raise SceneError("loads: the scene has neither point loads nor actuator voltages")
-
-    return Scene(
-        title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
-        mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
-        analysis=analysis, outputs=tuple(outputs), histories=histories, path=str(path), raw=data,
-    )
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",

@@ -40,7 +40,14 @@ values; the formulas are those of :mod:`verification.direct.kinematics`):
 
 Sensor voltages (E3 = sign phi / h) add the coupling -cs_j m.(J_eps - z_j J_kappa) and the
 diagonal -(permittivity / h)_j area.  Results equal the NumPy reference to round-off
-(tests/test_kernels.py: 1e-12 relative).
+(tests/verification/direct/test_kernels.py: 1e-12 relative).
+
+The steps of :func:`_element`, in order: ``_section_matrix`` (C), ``_shape_tables`` (dN as
+vectors), ``_local_state`` (g), ``_membrane`` and ``_curvature`` / ``_curvature_linear``
+(eps, kappa, J6), ``_resultants`` (N, M, psi), ``_force`` and ``_sensor_charge`` (the residual);
+with the tangent ``_hessians`` (``_material_hessian``, ``_membrane_hessian``,
+``_curvature_hessian``, ``_store_hessian`` per point), ``_sensor_coupling``, ``_chain`` (K) and
+``_sensor_blocks``.
 """
 
 from __future__ import annotations
@@ -206,27 +213,31 @@ def _padded(G):
     return (5 * G + 15) // 16 * 16
 
 
+# One element (_element) in named steps, each a small @njit function.  Numba does not inline
+# them (they exceed LLVM's inlining threshold; numba's inline="always" tripled the compile time), and
+# a call with array arguments costs tens of ns, so a step does its work for all G Gauss points of
+# the element in one call: per-point quantities are rows of (G, ...) work arrays, allocated once
+# per thread (_work), and there are about 15 calls per element.  The arithmetic, and its order,
+# is that of the single 242-line function they replaced: the results are bitwise the same, and
+# ``python -m verification.bench.kernels`` is about 10% faster (mostly from not allocating the
+# small arrays per element).
+
+
 @_jit()
-def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-             Hp, dNa, dNt, U, Pv, Gv, built, dNf):
-    """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays are overwritten
-    (dNt and dNa are kept while the element they were made for, built[0] and built[1], has the same dN)."""
-    G = W.shape[1]
-    S = cs.shape[1]
-    gv, C6, J6, CJ, H = np.empty((5, 3)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((15, 15))
-    jn, ds, dT, X, dps = np.empty((3, 6)), np.empty(6), np.empty(6), np.empty((6, 6)), np.empty(15)
-    kap, eps, zeta, nn, res = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(6)
-    n = _padded(G)
-    p = 3.0 if form == 0 else 1.0
+def _section_matrix(C6, e, A, B, D):
+    """C6 = [[A, -B], [-B^T, D]] of element e: (N, M) from (eps, kappa) without the piezo terms."""
     for r in range(3):
         for c in range(3):
             C6[r, c] = A[e, r, c]
             C6[r, 3 + c] = -B[e, r, c]
             C6[3 + r, c] = -B[e, c, r]
             C6[3 + r, 3 + c] = D[e, r, c]
-    fe = f[e]
-    # shape function derivatives as vectors over (p, g): dNt[a, p G + g] = dN_(g p a), and for the
-    # tangent dNa[a, p, q G + g] = dN_(g p a) for every q; kept while dN is that of element built[.]
+
+
+@_jit()
+def _shape_tables(e, tangent, dN, dNf, G, n, dNt, dNa, built):
+    """Shape function derivatives as vectors over (p, g): dNt[a, p G + g] = dN_(g p a), and for the
+    tangent dNa[a, p, q G + g] = dN_(g p a) for every q; kept while dN is that of element built[.]."""
     m = 60 * G
     if built[0] < 0 or _differ(dNf, e * m, dNf, built[0] * m, m):
         built[0], built[1] = e, -1
@@ -241,193 +252,271 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
                 for q in range(5):
                     for gp in range(G):
                         dNa[(5 * a + pp) * n + q * G + gp] = dNt[a * n + pp * G + gp]
-    for j in range(S):
-        fe[36 + j] = 0.0
-    # local state g = dN qe of all points: Gv[i, p G + g] = g_(p i) at point g
+
+
+@_jit()
+def _local_state(gv, e, qe, dNt, Gv, G, n):
+    """g = dN qe at every point: Gv[i, p G + g] = g_(p i) at point g (vectors over (p, g)), and
+    gv[g] = the 5 x 3 rows (r_x, r_y, r_xx, r_yy, r_xy) of point g."""
     for i in range(3):
         _scale(Gv, i * n, qe[e, 0, i], dNt, 0, n)
         for a in range(1, 12):
             _axpy(Gv, i * n, qe[e, a, i], dNt, a * n, n)
-    en = 0.0
-    area = 0.0
     for gp in range(G):
-        w = W[e, gp]
-        area += w
         for k in range(5):
             for i in range(3):
-                gv[k, i] = Gv[i * n + k * G + gp]
-        rx0, rx1, rx2 = gv[0, 0], gv[0, 1], gv[0, 2]
-        ry0, ry1, ry2 = gv[1, 0], gv[1, 1], gv[1, 2]
-        eps[0] = 0.5 * ((rx0 * rx0 + rx1 * rx1 + rx2 * rx2) - 1.0)
-        eps[1] = 0.5 * ((ry0 * ry0 + ry1 * ry1 + ry2 * ry2) - 1.0)
-        eps[2] = rx0 * ry0 + rx1 * ry1 + rx2 * ry2
-        # J6 = d(eps, kappa)/d(r_x, r_y); kappa_k = ... + zeta_k nn . a_k
-        J6[:] = 0.0
+                gv[gp, k, i] = Gv[i * n + k * G + gp]
+
+
+@_jit()
+def _membrane(eps, J6, gv):
+    """At every point: the membrane strain eps and J6 = d(eps, kappa)/d(r_x, r_y) with its membrane
+    rows filled (its curvature rows zero)."""
+    J6[:] = 0.0
+    for gp in range(gv.shape[0]):
+        rx0, rx1, rx2 = gv[gp, 0, 0], gv[gp, 0, 1], gv[gp, 0, 2]
+        ry0, ry1, ry2 = gv[gp, 1, 0], gv[gp, 1, 1], gv[gp, 1, 2]
+        eps[gp, 0] = 0.5 * ((rx0 * rx0 + rx1 * rx1 + rx2 * rx2) - 1.0)
+        eps[gp, 1] = 0.5 * ((ry0 * ry0 + ry1 * ry1 + ry2 * ry2) - 1.0)
+        eps[gp, 2] = rx0 * ry0 + rx1 * ry1 + rx2 * ry2
         for i in range(3):
-            J6[0, i] = gv[0, i]
-            J6[1, 3 + i] = gv[1, i]
-            J6[2, i] = gv[1, i]
-            J6[2, 3 + i] = gv[0, i]
-        sp = 0.0
-        s = 1.0
-        if form == 2:
-            for i in range(3):
-                nn[i] = n0[e, gp, i]
-            for k in range(3):
-                ck = 2.0 if k == 2 else 1.0
-                zeta[k] = ck
-                kap[k] = ck * (nn[0] * gv[2 + k, 0] + nn[1] * gv[2 + k, 1] + nn[2] * gv[2 + k, 2])
-        else:
-            nn[0] = rx1 * ry2 - rx2 * ry1
-            nn[1] = rx2 * ry0 - rx0 * ry2
-            nn[2] = rx0 * ry1 - rx1 * ry0
-            s = np.sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2])
-            sp = 1.0 / (s * s * s) if form == 0 else 1.0 / s
-            # dn/d(r_x, r_y) = [-[r_y]x, [r_x]x]
-            jn[0, 0], jn[0, 1], jn[0, 2] = 0.0, ry2, -ry1
-            jn[1, 0], jn[1, 1], jn[1, 2] = -ry2, 0.0, ry0
-            jn[2, 0], jn[2, 1], jn[2, 2] = ry1, -ry0, 0.0
-            jn[0, 3], jn[0, 4], jn[0, 5] = 0.0, -rx2, rx1
-            jn[1, 3], jn[1, 4], jn[1, 5] = rx2, 0.0, -rx0
-            jn[2, 3], jn[2, 4], jn[2, 5] = -rx1, rx0, 0.0
+            J6[gp, 0, i] = gv[gp, 0, i]
+            J6[gp, 1, 3 + i] = gv[gp, 1, i]
+            J6[gp, 2, i] = gv[gp, 1, i]
+            J6[gp, 2, 3 + i] = gv[gp, 0, i]
+
+
+@_jit()
+def _curvature_linear(kap, zeta, nn, e, gv, n0):
+    """Linear form at every point: kappa_k = c_k n0 . a_k (nn = n0, zeta_k = c_k; J6 has no kappa rows)."""
+    for gp in range(gv.shape[0]):
+        for i in range(3):
+            nn[gp, i] = n0[e, gp, i]
+        for k in range(3):
+            ck = 2.0 if k == 2 else 1.0
+            zeta[gp, k] = ck
+            kap[gp, k] = ck * (nn[gp, 0] * gv[gp, 2 + k, 0] + nn[gp, 1] * gv[gp, 2 + k, 1] + nn[gp, 2] * gv[gp, 2 + k, 2])
+
+
+@_jit()
+def _curvature(kap, zeta, nn, jn, ds, s, sp, J6, p, gv):
+    """Exact (p = 3) and simplified (p = 1) forms at every point: nn = n = r_x x r_y, s = |n|,
+    sp = s^-p, zeta_k = c_k sp, kappa_k = zeta_k n . a_k, jn = dn/d(r_x, r_y), ds = ds/d(r_x, r_y)
+    and the curvature rows of J6."""
+    for gp in range(gv.shape[0]):
+        rx0, rx1, rx2 = gv[gp, 0, 0], gv[gp, 0, 1], gv[gp, 0, 2]
+        ry0, ry1, ry2 = gv[gp, 1, 0], gv[gp, 1, 1], gv[gp, 1, 2]
+        n = nn[gp]
+        n[0] = rx1 * ry2 - rx2 * ry1
+        n[1] = rx2 * ry0 - rx0 * ry2
+        n[2] = rx0 * ry1 - rx1 * ry0
+        sg = np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+        spg = 1.0 / (sg * sg * sg) if p == 3.0 else 1.0 / sg
+        s[gp], sp[gp] = sg, spg
+        # dn/d(r_x, r_y) = [-[r_y]x, [r_x]x]
+        j = jn[gp]
+        j[0, 0], j[0, 1], j[0, 2] = 0.0, ry2, -ry1
+        j[1, 0], j[1, 1], j[1, 2] = -ry2, 0.0, ry0
+        j[2, 0], j[2, 1], j[2, 2] = ry1, -ry0, 0.0
+        j[0, 3], j[0, 4], j[0, 5] = 0.0, -rx2, rx1
+        j[1, 3], j[1, 4], j[1, 5] = rx2, 0.0, -rx0
+        j[2, 3], j[2, 4], j[2, 5] = -rx1, rx0, 0.0
+        for c in range(6):
+            ds[gp, c] = (n[0] * j[0, c] + n[1] * j[1, c] + n[2] * j[2, c]) / sg
+        for k in range(3):
+            ck = 2.0 if k == 2 else 1.0
+            a0, a1, a2 = gv[gp, 2 + k, 0], gv[gp, 2 + k, 1], gv[gp, 2 + k, 2]
+            t = a0 * n[0] + a1 * n[1] + a2 * n[2]
+            kap[gp, k] = ck * t * spg
+            zeta[gp, k] = ck * spg
+            coef = p * (t * spg / sg)
             for c in range(6):
-                ds[c] = (nn[0] * jn[0, c] + nn[1] * jn[1, c] + nn[2] * jn[2, c]) / s
-            for k in range(3):
-                ck = 2.0 if k == 2 else 1.0
-                a0, a1, a2 = gv[2 + k, 0], gv[2 + k, 1], gv[2 + k, 2]
-                t = a0 * nn[0] + a1 * nn[1] + a2 * nn[2]
-                kap[k] = ck * t * sp
-                zeta[k] = ck * sp
-                coef = p * (t * sp / s)
-                for c in range(6):
-                    J6[3 + k, c] = ck * ((a0 * jn[0, c] + a1 * jn[1, c] + a2 * jn[2, c]) * sp - coef * ds[c])
-        # psi and its resultants res = (N, M)
+                J6[gp, 3 + k, c] = ck * ((a0 * j[0, c] + a1 * j[1, c] + a2 * j[2, c]) * spg - coef * ds[gp, c])
+
+
+@_jit()
+def _resultants(res, e, W, A, B, D, n_e, m_e, eps, kap):
+    """At every point res = (N, M) = dpsi/d(eps, kappa) with the piezo resultants n_e, m_e; returns
+    the element's strain + piezo energy sum_g w psi."""
+    en = 0.0
+    for gp in range(eps.shape[0]):
         val = 0.0
         for r in range(3):
-            ae = A[e, r, 0] * eps[0] + A[e, r, 1] * eps[1] + A[e, r, 2] * eps[2]
-            bk = B[e, r, 0] * kap[0] + B[e, r, 1] * kap[1] + B[e, r, 2] * kap[2]
-            be = B[e, r, 0] * eps[0] + B[e, r, 1] * eps[1] + B[e, r, 2] * eps[2]
-            dk = D[e, r, 0] * kap[0] + D[e, r, 1] * kap[1] + D[e, r, 2] * kap[2]
-            res[r] = ae - bk - n_e[e, r]
-            res[3 + r] = dk - be + m_e[e, r]
-            val += 0.5 * eps[r] * ae - eps[r] * bk + 0.5 * kap[r] * dk - eps[r] * n_e[e, r] + kap[r] * m_e[e, r]
-        en += w * val
-        # force f_(a i) = sum_(p g) dN_(g p a) w dpsi_(p i) (after the loop), dpsi = J^T res: Pv[i, p G + g]
+            ae = A[e, r, 0] * eps[gp, 0] + A[e, r, 1] * eps[gp, 1] + A[e, r, 2] * eps[gp, 2]
+            bk = B[e, r, 0] * kap[gp, 0] + B[e, r, 1] * kap[gp, 1] + B[e, r, 2] * kap[gp, 2]
+            be = B[e, r, 0] * eps[gp, 0] + B[e, r, 1] * eps[gp, 1] + B[e, r, 2] * eps[gp, 2]
+            dk = D[e, r, 0] * kap[gp, 0] + D[e, r, 1] * kap[gp, 1] + D[e, r, 2] * kap[gp, 2]
+            res[gp, r] = ae - bk - n_e[e, r]
+            res[gp, 3 + r] = dk - be + m_e[e, r]
+            val += (0.5 * eps[gp, r] * ae - eps[gp, r] * bk + 0.5 * kap[gp, r] * dk - eps[gp, r] * n_e[e, r]
+                    + kap[gp, r] * m_e[e, r])
+        en += W[e, gp] * val
+    return en
+
+
+@_jit()
+def _force(fe, Pv, dps, e, W, res, J6, zeta, nn, dNt, G, n):
+    """f_(a i) = sum_(p g) dN_(g p a) w dpsi_(p i), dpsi/dg = J^T res; w dpsi is kept in Pv[i, p G + g]."""
+    for gp in range(G):
+        w = W[e, gp]
         for c in range(6):
             acc = 0.0
             for r in range(6):
-                acc += res[r] * J6[r, c]
+                acc += res[gp, r] * J6[gp, r, c]
             dps[c] = w * acc
         for k in range(3):
             for j in range(3):
-                dps[6 + 3 * k + j] = w * res[3 + k] * zeta[k] * nn[j]
+                dps[6 + 3 * k + j] = w * res[gp, 3 + k] * zeta[gp, k] * nn[gp, j]
         for pp in range(5):
             for i in range(3):
                 Pv[i * n + pp * G + gp] = dps[3 * pp + i]
-        meps = mv[0] * eps[0] + mv[1] * eps[1] + mv[2] * eps[2]
-        mkap = mv[0] * kap[0] + mv[1] * kap[1] + mv[2] * kap[2]
+    for a in range(12):
+        for i in range(3):
+            fe[3 * a + i] = _dot(dNt, a * n, Pv, i * n, n)
+
+
+@_jit()
+def _sensor_charge(fe, e, W, cs, zs, ks, phie, mv, eps, kap):
+    """The sensor rows of the force: fe[36 + j] = sum_g w dpsi/dphi_j."""
+    S = cs.shape[1]
+    for j in range(S):
+        fe[36 + j] = 0.0
+    for gp in range(eps.shape[0]):
+        w = W[e, gp]
+        meps = mv[0] * eps[gp, 0] + mv[1] * eps[gp, 1] + mv[2] * eps[gp, 2]
+        mkap = mv[0] * kap[gp, 0] + mv[1] * kap[gp, 1] + mv[2] * kap[gp, 2]
         for j in range(S):
             fe[36 + j] += w * (-cs[e, j] * (meps - zs[e, j] * mkap) - ks[e, j] * phie[e, j])
-        if not tangent:
-            continue
 
-        # H = w (J^T C J + N.d2eps + M.d2kappa): upper triangle, then mirrored
-        for r in range(6):
-            for c in range(6):
-                acc = 0.0
-                for m in range(6):
-                    acc += C6[r, m] * J6[m, c]
-                CJ[r, c] = w * acc
-        for r in range(6):
-            for c in range(r, 6):
-                acc = 0.0
-                for m in range(6):
-                    acc += J6[m, r] * CJ[m, c]
-                H[r, c] = acc
-            for k in range(3):
-                acc = 0.0
-                for m in range(6):
-                    acc += J6[m, r] * C6[m, 3 + k]
-                v = w * acc * zeta[k]
-                for j in range(3):
-                    H[r, 6 + 3 * k + j] = v * nn[j]
+
+@_jit()
+def _material_hessian(H, CJ, w, C6, J6, zeta, nn):
+    """H = w J^T C J at one point, upper triangle (the (a_k, a_l) blocks C_kl zeta_k zeta_l nn nn^T)."""
+    for r in range(6):
+        for c in range(6):
+            acc = 0.0
+            for m in range(6):
+                acc += C6[r, m] * J6[m, c]
+            CJ[r, c] = w * acc
+    for r in range(6):
+        for c in range(r, 6):
+            acc = 0.0
+            for m in range(6):
+                acc += J6[m, r] * CJ[m, c]
+            H[r, c] = acc
         for k in range(3):
-            for m in range(k, 3):
-                v = w * C6[3 + k, 3 + m] * zeta[k] * zeta[m]
-                for i in range(3):
-                    for j in range(3):
-                        H[6 + 3 * k + i, 6 + 3 * m + j] = v * nn[i] * nn[j]
-        wN0, wN1, wN2 = w * res[0], w * res[1], w * res[2]
-        for i in range(3):
-            H[i, i] += wN0
-            H[3 + i, 3 + i] += wN1
-            H[i, 3 + i] += wN2
-        if form != 2:
-            # M.d2kappa (see kinematics.kappa_hessian), weights wk = M c
-            wk0, wk1, wk2 = res[3], res[4], 2.0 * res[5]
-            ab0 = wk0 * gv[2, 0] + wk1 * gv[3, 0] + wk2 * gv[4, 0]
-            ab1 = wk0 * gv[2, 1] + wk1 * gv[3, 1] + wk2 * gv[4, 1]
-            ab2 = wk0 * gv[2, 2] + wk1 * gv[3, 2] + wk2 * gv[4, 2]
-            T = ab0 * nn[0] + ab1 * nn[1] + ab2 * nn[2]
-            for c in range(6):
-                dT[c] = ab0 * jn[0, c] + ab1 * jn[1, c] + ab2 * jn[2, c]
-            c1 = p * sp / s
-            c2 = p * (p + 1.0) * T * sp / (s * s)
-            c3 = p * T * sp / s
-            # X = sp [abar] - c1 (dT ds + ds dT) + c2 ds ds - c3 (jn^T jn + [n] - ds ds) / s
-            for r in range(6):
-                for c in range(r, 6):
-                    jj = jn[0, r] * jn[0, c] + jn[1, r] * jn[1, c] + jn[2, r] * jn[2, c]
-                    X[r, c] = (-c1 * (dT[r] * ds[c] + ds[r] * dT[c]) + c2 * ds[r] * ds[c]
-                               - c3 * ((jj - ds[r] * ds[c]) / s))
-            # cross blocks [v] = (v . d2n)[r_x, r_y] = -[v]x, v = sp abar - c3 n / s
-            v0 = sp * ab0 - c3 * nn[0] / s
-            v1 = sp * ab1 - c3 * nn[1] / s
-            v2 = sp * ab2 - c3 * nn[2] / s
-            X[0, 4] += v2
-            X[0, 5] -= v1
-            X[1, 3] -= v2
-            X[1, 5] += v0
-            X[2, 3] += v1
-            X[2, 4] -= v0
-            for r in range(6):
-                for c in range(r, 6):
-                    H[r, c] += w * X[r, c]
-            # (r_x r_y, a_k) blocks: wk_k (sp jn^T - c1 ds n^T)
-            for k in range(3):
-                wk = w * (wk0 if k == 0 else (wk1 if k == 1 else wk2))
-                for r in range(6):
-                    for j in range(3):
-                        H[r, 6 + 3 * k + j] += wk * (sp * jn[j, r] - c1 * ds[r] * nn[j])
-        for r in range(15):
-            for c in range(r):
-                H[r, c] = H[c, r]
-        # Hp[(i j), p, q G + g] = H_(p i)(q j)
-        for i in range(3):
+            acc = 0.0
+            for m in range(6):
+                acc += J6[m, r] * C6[m, 3 + k]
+            v = w * acc * zeta[k]
             for j in range(3):
-                for pp in range(5):
-                    o = ((3 * i + j) * 5 + pp) * n + gp
-                    for q in range(5):
-                        Hp[o + q * G] = H[3 * pp + i, 3 * q + j]
-        # sensors: d2psi/dg dphi_j = -cs_j m.(J_eps - z_j J_kappa), as Pv[3 + 3 j + i, p G + g]
-        for j in range(S):
+                H[r, 6 + 3 * k + j] = v * nn[j]
+    for k in range(3):
+        for m in range(k, 3):
+            v = w * C6[3 + k, 3 + m] * zeta[k] * zeta[m]
+            for i in range(3):
+                for j in range(3):
+                    H[6 + 3 * k + i, 6 + 3 * m + j] = v * nn[i] * nn[j]
+
+
+@_jit()
+def _membrane_hessian(H, w, res):
+    """H += w N.d2eps at one point (on the (r_x, r_y) block)."""
+    wN0, wN1, wN2 = w * res[0], w * res[1], w * res[2]
+    for i in range(3):
+        H[i, i] += wN0
+        H[3 + i, 3 + i] += wN1
+        H[i, 3 + i] += wN2
+
+
+@_jit()
+def _curvature_hessian(H, dT, X, w, p, s, sp, res, gv, nn, jn, ds):
+    """H += w M.d2kappa at one point (see kinematics.kappa_hessian; weights wk = M c), upper
+    triangle; not for the linear form (its kappa is linear in g)."""
+    wk0, wk1, wk2 = res[3], res[4], 2.0 * res[5]
+    ab0 = wk0 * gv[2, 0] + wk1 * gv[3, 0] + wk2 * gv[4, 0]
+    ab1 = wk0 * gv[2, 1] + wk1 * gv[3, 1] + wk2 * gv[4, 1]
+    ab2 = wk0 * gv[2, 2] + wk1 * gv[3, 2] + wk2 * gv[4, 2]
+    T = ab0 * nn[0] + ab1 * nn[1] + ab2 * nn[2]
+    for c in range(6):
+        dT[c] = ab0 * jn[0, c] + ab1 * jn[1, c] + ab2 * jn[2, c]
+    c1 = p * sp / s
+    c2 = p * (p + 1.0) * T * sp / (s * s)
+    c3 = p * T * sp / s
+    # X = sp [abar] - c1 (dT ds + ds dT) + c2 ds ds - c3 (jn^T jn + [n] - ds ds) / s
+    for r in range(6):
+        for c in range(r, 6):
+            jj = jn[0, r] * jn[0, c] + jn[1, r] * jn[1, c] + jn[2, r] * jn[2, c]
+            X[r, c] = (-c1 * (dT[r] * ds[c] + ds[r] * dT[c]) + c2 * ds[r] * ds[c]
+                       - c3 * ((jj - ds[r] * ds[c]) / s))
+    # cross blocks [v] = (v . d2n)[r_x, r_y] = -[v]x, v = sp abar - c3 n / s
+    v0 = sp * ab0 - c3 * nn[0] / s
+    v1 = sp * ab1 - c3 * nn[1] / s
+    v2 = sp * ab2 - c3 * nn[2] / s
+    X[0, 4] += v2
+    X[0, 5] -= v1
+    X[1, 3] -= v2
+    X[1, 5] += v0
+    X[2, 3] += v1
+    X[2, 4] -= v0
+    for r in range(6):
+        for c in range(r, 6):
+            H[r, c] += w * X[r, c]
+    # (r_x r_y, a_k) blocks: wk_k (sp jn^T - c1 ds n^T)
+    for k in range(3):
+        wk = w * (wk0 if k == 0 else (wk1 if k == 1 else wk2))
+        for r in range(6):
+            for j in range(3):
+                H[r, 6 + 3 * k + j] += wk * (sp * jn[j, r] - c1 * ds[r] * nn[j])
+
+
+@_jit()
+def _store_hessian(Hp, H, gp, G, n):
+    """Mirror H's upper triangle, then Hp[(i j), p, q G + g] = H_(p i)(q j) at point g = gp."""
+    for r in range(15):
+        for c in range(r):
+            H[r, c] = H[c, r]
+    for i in range(3):
+        for j in range(3):
+            for pp in range(5):
+                o = ((3 * i + j) * 5 + pp) * n + gp
+                for q in range(5):
+                    Hp[o + q * G] = H[3 * pp + i, 3 * q + j]
+
+
+@_jit()
+def _hessians(Hp, H, CJ, dT, X, form, p, e, W, C6, J6, res, gv, zeta, nn, jn, ds, s, sp, G, n):
+    """H = d2psi/dg2 = w (J^T C J + N.d2eps + M.d2kappa) at every point, into Hp."""
+    for gp in range(G):
+        w = W[e, gp]
+        _material_hessian(H, CJ, w, C6, J6[gp], zeta[gp], nn[gp])
+        _membrane_hessian(H, w, res[gp])
+        if form != 2:
+            _curvature_hessian(H, dT, X, w, p, s[gp], sp[gp], res[gp], gv[gp], nn[gp], jn[gp], ds[gp])
+        _store_hessian(Hp, H, gp, G, n)
+
+
+@_jit()
+def _sensor_coupling(Pv, e, W, cs, zs, mv, J6, zeta, nn, G, n):
+    """d2psi/dg dphi_j = -cs_j m.(J_eps - z_j J_kappa) at every point, as Pv[3 + 3 j + i, p G + g]."""
+    for gp in range(G):
+        w = W[e, gp]
+        for j in range(cs.shape[1]):
             cw = -cs[e, j] * w
             z = zs[e, j]
             o = (3 + 3 * j) * n + gp
             for c in range(6):
-                Pv[o + (c % 3) * n + (c // 3) * G] = cw * ((mv[0] * J6[0, c] + mv[1] * J6[1, c] + mv[2] * J6[2, c])
-                                                           - z * (mv[0] * J6[3, c] + mv[1] * J6[4, c] + mv[2] * J6[5, c]))
+                Pv[o + (c % 3) * n + (c // 3) * G] = cw * ((mv[0] * J6[gp, 0, c] + mv[1] * J6[gp, 1, c] + mv[2] * J6[gp, 2, c])
+                                                           - z * (mv[0] * J6[gp, 3, c] + mv[1] * J6[gp, 4, c] + mv[2] * J6[gp, 5, c]))
             for k in range(3):
                 for i in range(3):
-                    Pv[o + i * n + (2 + k) * G] = -cw * z * mv[k] * zeta[k] * nn[i]
-    for a in range(12):
-        for i in range(3):
-            fe[3 * a + i] = _dot(dNt, a * n, Pv, i * n, n)
-    energy[e] = en + w_elec[e] * area
-    if not tangent:
-        return
-    # the chain, row (a i j) of U = dN^T H at a time, then K = U dN, as vectors over (q, g)
-    Ke = K[e]
+                    Pv[o + i * n + (2 + k) * G] = -cw * z * mv[k] * zeta[gp, k] * nn[gp, i]
+
+
+@_jit()
+def _chain(Ke, U, dNa, dNt, Hp, n):
+    """K = dN^T H dN on the 36 coordinates: row (a i j) of U = dN^T H at a time, then U dN, as
+    vectors over (q, g); b >= a only, mirrored."""
     for a in range(12):
         for i in range(3):
             for j in range(3):
@@ -440,6 +529,12 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
                     Ke[3 * a + i, 3 * b + j] = v
                     if b > a:
                         Ke[3 * b + j, 3 * a + i] = v
+
+
+@_jit()
+def _sensor_blocks(Ke, e, dNt, Pv, ks, area, n):
+    """The sensor rows and columns of K: couplings dN^T Pv and the diagonal -(permittivity / h) area."""
+    S = ks.shape[1]
     for j in range(S):
         for a in range(12):
             for i in range(3):
@@ -452,14 +547,59 @@ def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phi
 
 
 @_jit()
+def _work(G, S):
+    """The work arrays of one thread, reused element after element: the vectors over (p, g) of
+    padded length n (Hp, dNa, dNt, U, Pv, Gv; their pads stay zero), the rows of the G Gauss points
+    (gv ... sp) and the small matrices of one point (C6 ... dps)."""
+    n = _padded(G)
+    return (np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * S) * n), np.zeros(3 * n),
+            np.empty((G, 5, 3)), np.empty((G, 6, 6)), np.empty((G, 3, 6)), np.empty((G, 3)), np.empty((G, 3)),
+            np.empty((G, 3)), np.empty((G, 3)), np.empty((G, 6)), np.empty((G, 6)), np.empty(G), np.empty(G),
+            np.empty((6, 6)), np.empty((6, 6)), np.empty((15, 15)), np.empty(6), np.empty((6, 6)), np.empty(15))
+
+
+@_jit()
+def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
+             work, built, dNf):
+    """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays (:func:`_work`) are
+    overwritten (dNt and dNa are kept while the element they were made for, built[0] and built[1],
+    has the same dN)."""
+    Hp, dNa, dNt, U, Pv, Gv, gv, J6, jn, eps, kap, zeta, nn, res, ds, s, sp, C6, CJ, H, dT, X, dps = work
+    G = W.shape[1]
+    n = _padded(G)
+    p = 3.0 if form == 0 else 1.0
+    _section_matrix(C6, e, A, B, D)
+    _shape_tables(e, tangent, dN, dNf, G, n, dNt, dNa, built)
+    _local_state(gv, e, qe, dNt, Gv, G, n)
+    _membrane(eps, J6, gv)
+    if form == 2:
+        _curvature_linear(kap, zeta, nn, e, gv, n0)
+    else:
+        _curvature(kap, zeta, nn, jn, ds, s, sp, J6, p, gv)
+    en = _resultants(res, e, W, A, B, D, n_e, m_e, eps, kap)
+    fe = f[e]
+    _force(fe, Pv, dps, e, W, res, J6, zeta, nn, dNt, G, n)
+    _sensor_charge(fe, e, W, cs, zs, ks, phie, mv, eps, kap)
+    area = 0.0
+    for gp in range(G):
+        area += W[e, gp]
+    energy[e] = en + w_elec[e] * area
+    if not tangent:
+        return
+    _hessians(Hp, H, CJ, dT, X, form, p, e, W, C6, J6, res, gv, zeta, nn, jn, ds, s, sp, G, n)
+    _sensor_coupling(Pv, e, W, cs, zs, mv, J6, zeta, nn, G, n)
+    Ke = K[e]
+    _chain(Ke, U, dNa, dNt, Hp, n)
+    _sensor_blocks(Ke, e, dNt, Pv, ks, area, n)
+
+
+@_jit()
 def _serial(order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
-    n = _padded(W.shape[1])
-    Hp, dNa, dNt, U, Pv = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * cs.shape[1]) * n)
-    Gv = np.zeros(3 * n)
+    work = _work(W.shape[1], cs.shape[1])
     built = -np.ones(2, dtype=np.int64)
     for e in order:
         _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-                 Hp, dNa, dNt, U, Pv, Gv, built, dN.reshape(dN.size))
+                 work, built, dN.reshape(dN.size))
 
 
 @_jit(parallel=True)
@@ -467,10 +607,8 @@ def _parallel(chunks, order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs
               energy, f, K):
     E = qe.shape[0]
     for c in numba.prange(chunks):
-        n = _padded(W.shape[1])
-        Hp, dNa, dNt, U, Pv = np.zeros(45 * n), np.zeros(60 * n), np.zeros(12 * n), np.zeros(n), np.zeros((3 + 3 * cs.shape[1]) * n)
-        Gv = np.zeros(3 * n)
+        work = _work(W.shape[1], cs.shape[1])
         built = -np.ones(2, dtype=np.int64)
         for k in range(c * E // chunks, (c + 1) * E // chunks):
             _element(order[k], form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
-                     energy, f, K, Hp, dNa, dNt, U, Pv, Gv, built, dN.reshape(dN.size))
+                     energy, f, K, work, built, dN.reshape(dN.size))

@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 from verification import checks as checks_mod
+from verification.paper import case1, case2, case3b, case3c
+from verification.paper.plotting import axes, save
 from verification.studies import stability as studies
 
 
@@ -49,40 +51,32 @@ def run_checks(quick, log, skipped=None):
 
 
 def plot_work_precision(rows, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = axes("Work-precision", "wall time (s)", "relative error against the reference")
     for case in dict.fromkeys(r["case"] for r in rows):
         for backend in dict.fromkeys(r["backend"] for r in rows if r["case"] == case):
             rs = [r for r in rows if r["case"] == case and r["backend"] == backend and r["error"] > 0]
             ax.loglog([r["wall"] for r in rs], [r["error"] for r in rs], "o-", label=f"{case} ({backend})")
-    ax.set_xlabel("wall time (s)")
-    ax.set_ylabel("relative error against the reference")
-    ax.set_title("Work-precision")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save(fig, path)
+
+
+#: the paper figures of cases 2, 3b and 3c: (module, title in the report)
+PAPER_FIGURES = ((case2, "Fig. 7, case 2 force against deflection"), (case3b, "Fig. 10, case 3b voltage against deflection"),
+                 (case3c, "Fig. 12, case 3c deformed plate at 500 V"))
 
 
 def paper_figures(out, log):
     """The counterparts of the paper's figures (direct back end): PNGs in ``out``, their names returned."""
-    from verification.paper import case1, figures
-
     out.mkdir(parents=True, exist_ok=True)
     made = []
     rows = case1.convergence([1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48])
     case1.plot(rows, out / "case1.png")
     (out / "case1.md").write_text("\n".join(case1.table(rows)) + "\n")
     made.append(("Fig. 4, case 1 convergence of the curvature forms", "case1.png"))
-    for name, title in (("fig7", "Fig. 7, case 2 force against deflection"), ("fig10", "Fig. 10, case 3b voltage against deflection"),
-                        ("fig12", "Fig. 12, case 3c deformed plate at 500 V")):
-        log(f"figure {name}")
-        figures.FIGURES[name](out)
-        made.append((title, next(p.name for p in out.glob(f"{name}_*.png"))))
+    for module, title in PAPER_FIGURES:
+        log(f"figure {module.PNG}")
+        module.plot(module.run(), out / module.PNG)
+        made.append((title, module.PNG))
     return made
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from formulation.physics.scene import load_scene
 from formulation.results import write_json
 from verification.direct.run import run_direct
+from verification.paper.plotting import axes, save
 
 SCENE = Path(__file__).parent / "scenes" / "case1.toml"
 ABAQUS_TIP = -0.2868  # m, paper sec. 3.1 (ABAQUS, mesh size 0.005 m)
@@ -53,24 +54,15 @@ def table(rows):
 
 
 def plot(rows, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = axes("Case 1: convergence of the curvature forms (paper Fig. 4)", "elements along the length",
+                   "tip transverse displacement (m)")
     for form in FORMS:
         rs = [r for r in rows if r["form"] == form]
         if rs:
             ax.plot([r["elements"] for r in rs], [r["tip_uz"] for r in rs], "o-", label=form)
     ax.axhline(ABAQUS_TIP, color="k", ls="--", label="ABAQUS -0.2868 m")
-    ax.set_xlabel("elements along the length")
-    ax.set_ylabel("tip transverse displacement (m)")
-    ax.set_title("Case 1: convergence of the curvature forms (paper Fig. 4)")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save(fig, path)
 
 
 def parse_meshes(text):

@@ -18,6 +18,7 @@ import numpy as np
 from formulation.physics.scene import load_scene
 from formulation.results import write_json
 from verification.direct.run import run_direct
+from verification.paper.plotting import axes, save
 
 SCENE = Path(__file__).parent / "scenes" / "case4.toml"
 PAPER_ELEMENTS = (1, 44, 96)
@@ -45,29 +46,14 @@ def histories(result, nx, ny):
 
 
 def plot(t, uz, volts, out):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, ax = axes("Case 4: force-point displacement (paper Fig. 13)", "t (s)", "u_z at the force point (mm)", size=(6, 3.5))
     ax.plot(t, 1e3 * uz)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("u_z at the force point (mm)")
-    ax.set_title("Case 4: force-point displacement (paper Fig. 13)")
-    fig.tight_layout()
-    fig.savefig(out / "case4_displacement.png", dpi=120)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    save(fig, out / "case4_displacement.png")
+    fig, ax = axes("Case 4: sensor voltages (paper Fig. 14)", "t (s)", "sensor voltage (V)", size=(6, 3.5))
     for k, v in volts.items():
         ax.plot(t, v, label=f"element {k}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("sensor voltage (V)")
-    ax.set_title("Case 4: sensor voltages (paper Fig. 14)")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / "case4_voltages.png", dpi=120)
-    plt.close(fig)
+    save(fig, out / "case4_voltages.png")
 
 
 def main(argv=None):

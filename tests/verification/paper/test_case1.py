@@ -1,0 +1,24 @@
+"""Paper case 1 (verification.paper.case1) with the direct back end, against ABAQUS and the paper's
+statements.  The verification script is imported, so what the README reports is what is tested."""
+
+import pytest
+
+from verification.paper import case1
+
+
+@pytest.fixture(scope="module")
+def case1_tips():
+    return {form: case1.tip_deflection(form, 48)[0] for form in case1.FORMS}
+
+
+def test_case1_exact_within_2_percent_of_abaqus(case1_tips):
+    assert abs(case1_tips["exact"] - case1.ABAQUS_TIP) <= 0.02 * abs(case1.ABAQUS_TIP)
+
+
+def test_case1_simplified_within_half_percent_of_exact(case1_tips):
+    assert abs(case1_tips["simplified"] - case1_tips["exact"]) <= 0.005 * abs(case1_tips["exact"])
+
+
+def test_case1_linear_curvature_deflects_more(case1_tips):
+    """Paper: the linear form converges to a clearly larger deflection (here by more than 10%)."""
+    assert case1_tips["linear"] < 1.1 * case1_tips["exact"] < 0

@@ -1,0 +1,23 @@
+"""Paper case 3a (verification.paper.case3a) with the direct back end: the field convention's signs
+and the linearity at small voltage."""
+
+from formulation.physics.scene import load_scene
+from verification.paper import case3a, solve
+
+
+def test_case3a_signs_follow_the_field_convention():
+    """Width-first reading: E3 = -V/h gives Table 1's (+) and Table 2's (-) signs; E3 = +V/h flips both."""
+    good = case3a.displacements(case3a.scene_for("width-first", "width-first", "E3=-V/h", "sensor"))
+    assert all(u > 0 for u in good["node13"]) and all(u < 0 for u in good["node35"])
+    bad = case3a.displacements(case3a.scene_for("width-first", "width-first", "E3=+V/h", "sensor"))
+    assert all(u < 0 for u in bad["node13"]) and all(u > 0 for u in bad["node35"])
+
+
+def test_case3a_small_voltage_is_linear_and_curvature_forms_agree():
+    """At 1 V the response is linear: exact and linear curvature forms agree to 1e-3."""
+    patches = [{"name": "p", "x": [0.1, 0.2], "y": [0.1, 0.3],
+                "top": {"material": "pzt", "thickness": 0.5e-3, "role": "actuator", "voltage": 1.0},
+                "bottom": {"material": "pzt", "thickness": 0.5e-3, "role": "sensor"}}]
+    uz = {form: solve(load_scene(case3a.SCENE, {"patches": patches, "analysis": {"load_steps": 1, "curvature": form}}))
+          ["steps"][-1]["points"][1]["displacement"][2] for form in ("exact", "linear")}
+    assert abs(uz["exact"] - uz["linear"]) <= 1e-3 * abs(uz["exact"])

@@ -1,0 +1,54 @@
+"""Paper case 3c (verification.paper.case3c): segmented patches at 500 V, on a coarse 12 x 6 mesh."""
+
+import numpy as np
+import pytest
+
+from verification.paper import case3c
+
+NX, NY = 12, 6
+
+
+@pytest.fixture(scope="module")
+def plate():
+    return case3c.run(mesh=(NX, NY), load_steps=5)
+
+
+def mirror_nodes(nodes, width):
+    """Index of the node at (x, W - y) for every node (x, y)."""
+    key = {(round(x, 9), round(y, 9)): i for i, (x, y) in enumerate(nodes)}
+    return np.array([key[(round(x, 9), round(width - y, 9))] for x, y in nodes])
+
+
+def test_deformed_plate_is_symmetric_about_the_centre_line(plate):
+    """Patches, voltages and the clamp are symmetric about y = W/2, so is the solution:
+    u_x(x, W - y) = u_x, u_y(x, W - y) = -u_y, u_z(x, W - y) = u_z at every node, to round-off
+    (measured 1.2e-12 of max |u|)."""
+    nodes, u = np.array(plate["nodes"]), np.array(plate["nodal_displacement"])
+    m = mirror_nodes(nodes, 0.4)
+    assert not np.array_equal(m, np.arange(len(m)))
+    assert np.abs(u[m] * [1.0, -1.0, 1.0] - u).max() <= 1e-11 * np.abs(u).max()
+
+
+def test_sensor_voltages_are_symmetric_about_the_centre_line(plate):
+    """The sensor voltages of elements (i, j) and (i, NY - 1 - j) are equal, to round-off (measured
+    5.5e-12 of max |V|)."""
+    volts = {e: v for layer in plate["sensor_voltages"].values() for e, v in zip(layer["elements"], layer["voltages"], strict=True)}
+    assert len(volts) == 2 * 2 * NY  # two patches, two element columns each
+    mirror = {e: (NY - 1 - e // NX) * NX + e % NX for e in volts}
+    err = max(abs(volts[mirror[e]] - v) for e, v in volts.items())
+    assert err <= 5e-11 * max(abs(v) for v in volts.values())
+
+
+def test_corners_deflect_more_than_mid_edge_with_a_central_dent(plate):
+    """Paper Fig. 12: not a roll about y: the free corners deflect far more than the middle of the free
+    edge, and the plate's centre moves the other way (the dent)."""
+    uz = {name: u[2] for name, u in plate["points"].items()}
+    assert abs(uz["corner"]) > 5 * abs(uz["mid_free_edge"])
+    assert uz["corner"] < 0 < uz["centre"]
+    assert plate["corner_uz_m"] == pytest.approx(uz["corner"], rel=1e-12)
+
+
+def test_plot_draws_every_element(plate, tmp_path):
+    assert plate["surface"].shape == (NX * NY, 25, 3)
+    case3c.plot(plate, tmp_path / case3c.PNG)
+    assert (tmp_path / case3c.PNG).stat().st_size > 0

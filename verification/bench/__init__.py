@@ -1,12 +1,17 @@
-"""Benchmarks that print their figures and write a JSON (``--json``); not timed tests.
+"""Benchmarks: each prints its figures (and writes a JSON with ``--json``); none is a test.
 
-    python -m verification.bench.assembly      residual + tangent assembly per element, both back ends
-    python -m verification.bench.static_solve  full static solves of case 3b refined, direct / FEniCSx 1 and 2 ranks
-    python -m verification.bench.compile       FFCx form compilation, cold and warm cache
-    python -m verification.bench.exudyn_peer   Exudyn's ANCF thin plate vs the direct back end
+    python -m verification.bench.case1             case 1 static solve with the direct back end, against the 0.5 s goal
+    python -m verification.bench.kernels           element kernels (NumPy reference, Numba, Numba parallel) and assembly
+    python -m verification.bench.assembly          residual + tangent assembly per element, both back ends
+    python -m verification.bench.static_solve      full static solves of case 3b refined, direct / FEniCSx 1 and 2 ranks
+    python -m verification.bench.compile           FFCx form compilation, cold and warm cache
+    python -m verification.bench.compare_backends  both back ends on case 1 and case 3b: compilation, wall time, agreement
+    python -m verification.bench.exudyn_peer       Exudyn's ANCF thin plate vs the direct back end
 
-Every script has ``--quick`` (small sizes, well under a minute), run by tests/test_bench.py, which
-checks what the benchmarks compare (same answers), never their speed.
+The timing loop (``best_of``), the cost exponent (``fitted_exponent``), peak memory, the machine
+line and the JSON writer are here, shared by all.  Every script has ``--quick`` (small sizes,
+well under a minute; ``make bench`` runs these), and tests/verification/bench/test_bench.py runs
+the quick modes to check what the benchmarks compare (the same answers), never their speed.
 """
 
 from __future__ import annotations
@@ -22,16 +27,19 @@ import numpy as np
 
 
 def best_of(fn, repeat, budget=30.0):
-    """(best wall seconds, last return value, runs) of fn() over up to ``repeat`` runs (fewer past ``budget`` s)."""
-    times, spent, out = [], 0.0, None
+    """(best wall seconds, the return value of that fastest run, runs) of fn() over up to ``repeat``
+    runs (fewer once they have taken ``budget`` s); the one timing loop of the benchmarks."""
+    best, out, runs, spent = float("inf"), None, 0, 0.0
     for _ in range(max(1, repeat)):
         t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-        spent += times[-1]
+        value = fn()
+        wall = time.perf_counter() - t0
+        runs, spent = runs + 1, spent + wall
+        if wall < best:
+            best, out = wall, value
         if spent > budget:
             break
-    return min(times), out, len(times)
+    return best, out, runs
 
 
 def fitted_exponent(sizes, costs):

@@ -1,13 +1,16 @@
 """The two back ends side by side: form-compilation times (cold / warm cache) and wall times and
 agreement on case 1 (48 elements) and case 3b (288 elements).
 
-    python -m verification.bench.compare_backends [--no-cold] [--forms exact,simplified,linear]
+    python -m verification.bench.compare_backends [--quick] [--no-cold] [--forms exact,simplified,linear]
+                                                  [--repeat 1] [--json FILE]
 
 Cold: a new, empty JIT cache directory (FFCx code generation + C compilation); warm: the same
 forms again from that cache (what every later run pays).  The wall times are the static solves
-(both back ends: load stepping, assembly, linear solves); the FEniCSx set-up (mesh, spaces, DOF
-map, forms from the warm cache) is printed beside them.  Both back ends are warmed up on a 2-element
-scene first, so that no one-time cost (JIT of either back end) lands in the table.
+(both back ends: load stepping, assembly, linear solves; best of --repeat), the FEniCSx set-up
+(mesh, spaces, DOF map, forms from the warm cache) is printed beside them.  Both back ends are
+warmed up on a 2-element scene first, so that no one-time cost (JIT of either back end) lands in
+the table.  ``--quick``: no cold compilation, the linear form, case 1 on 8 and case 3b on 12 x 4
+elements.
 """
 
 from __future__ import annotations
@@ -21,10 +24,12 @@ from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.run import run_fenicsx
 from formulation.physics.scene import load_scene
+from verification.bench import best_of, header, write_json
 from verification.direct.model import build_model
 from verification.direct.run import run_direct
 
 CASES = (("case1", "verification/paper/scenes/case1.toml"), ("case3b", "verification/paper/scenes/case3b.toml"))
+QUICK_MESHES = {"case1": {"nx": 8}, "case3b": {"nx": 12, "ny": 4}}
 
 
 def compile_times(form, cache_dir):
@@ -44,40 +49,61 @@ def agreement(rd, rf):
     return disp, volt
 
 
+def compare(name, scene, repeat):
+    """Both back ends on one scene: the static solve's wall time (``timing.total`` of the fastest of
+    ``repeat`` runs; the whole call, model and set-up included, as ``*_call``), agreement, Newton iterations."""
+    t_d, (rd, okd), _ = best_of(lambda: run_direct(scene, progress=False), repeat)
+    t_f, (rf, okf), _ = best_of(lambda: run_fenicsx(scene, progress=False), repeat)
+    du, dv = agreement(rd, rf)
+    return {"case": name, "form": scene.analysis.curvature, "elements": rd["mesh"]["elements"], "steps": len(rf["steps"]),
+            "newton": sum(rf["solver"]["newton_iterations"]),
+            "same_newton": rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"],
+            "direct": rd["timing"]["total"], "fenicsx": rf["timing"]["total"], "direct_call": t_d, "fenicsx_call": t_f,
+            "fenicsx_setup": rf["timing"]["setup"], "rel_diff_u": du, "rel_diff_V": dv,
+            "ok": okd and okf}
+
+
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m verification.bench.compare_backends", description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="no cold compile, linear form, small meshes")
     parser.add_argument("--no-cold", action="store_true", help="skip the cold-cache compilation (minutes)")
     parser.add_argument("--forms", default="exact,simplified,linear")
+    parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
-    forms = args.forms.split(",")
-    print(f"dolfinx {fc.dolfinx.__version__}")
-    if not args.no_cold:
+    forms = ["linear"] if args.quick else args.forms.split(",")
+    header(f"direct vs FEniCSx back end (dolfinx {fc.dolfinx.__version__})")
+    cold_rows = []
+    if not (args.no_cold or args.quick):
         print("form compilation (residual / tangent), seconds:")
         with tempfile.TemporaryDirectory() as cache:
             for form in forms:
                 cold = compile_times(form, cache)
                 warm = compile_times(form, cache)
-                print(f"  {form:10s} cold {cold[0]:6.1f} / {cold[1]:6.1f}    warm {warm[0]:6.2f} / {warm[1]:6.2f}")
+                cold_rows.append({"form": form, "cold": cold, "warm": warm})
+                print(f"  {form:10s} cold {cold[0]:6.1f} / {cold[1]:6.1f}    warm {warm[0]:6.2f} / {warm[1]:6.2f}", flush=True)
     for form in forms:  # warm-up
         tiny = load_scene("verification/paper/scenes/case1.toml", {"mesh": {"nx": 2}, "analysis": {"curvature": form, "load_steps": 1}})
         run_direct(tiny, progress=False)
         run_fenicsx(tiny, progress=False)
-    print("static solves, wall seconds (same mesh, Gauss rule and load steps):")
+    print(f"static solves, wall seconds (best of {args.repeat}; same mesh, Gauss rule and load steps):")
     print(f"  {'case':7s} {'form':10s} {'elements':>8s} {'steps':>5s} {'newton':>6s} {'direct':>8s} {'fenicsx':>8s} "
           f"{'fx set-up':>9s} {'max rel diff u':>14s} {'V':>9s}")
+    rows = []
     for name, path in CASES:
         for form in forms:
-            scene = load_scene(path, {"analysis": {"curvature": form}})
-            rd, okd = run_direct(scene, progress=False)
-            rf, okf = run_fenicsx(scene, progress=False)
-            du, dv = agreement(rd, rf)
-            same = rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"]
-            print(f"  {name:7s} {form:10s} {rd['mesh']['elements']:8d} {len(rf['steps']):5d} "
-                  f"{sum(rf['solver']['newton_iterations']):6d}{'' if same else '*'} {rd['timing']['total']:8.2f} "
-                  f"{rf['timing']['total']:8.2f} {rf['timing']['setup']:9.2f} {du:14.2e} "
-                  + (f"{dv:9.2e}" if dv is not None else f"{'-':>9s}")
-                  + ("" if okd and okf else "  (a solve failed)"))
+            over = {"analysis": {"curvature": form}}
+            if args.quick:
+                over["mesh"] = QUICK_MESHES[name]
+            r = compare(name, load_scene(path, over), args.repeat)
+            rows.append(r)
+            print(f"  {name:7s} {form:10s} {r['elements']:8d} {r['steps']:5d} {r['newton']:6d}{'' if r['same_newton'] else '*'} "
+                  f"{r['direct']:8.2f} {r['fenicsx']:8.2f} {r['fenicsx_setup']:9.2f} {r['rel_diff_u']:14.2e} "
+                  + (f"{r['rel_diff_V']:9.2e}" if r["rel_diff_V"] is not None else f"{'-':>9s}")
+                  + ("" if r["ok"] else "  (a solve failed)"), flush=True)
     print("  (* = Newton iteration counts differ between the back ends; V: - = no sensors in the scene)")
+    write_json(args.json, {"benchmark": "compare_backends", "compile": cold_rows, "rows": rows})
+    return rows
 
 
 if __name__ == "__main__":

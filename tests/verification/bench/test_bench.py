@@ -5,10 +5,36 @@ import pytest
 
 pytest.importorskip("dolfinx")
 
+from verification.bench import assembly, compare_backends, exudyn_peer, kernels, static_solve  # noqa: E402
+from verification.bench import case1 as bench_case1  # noqa: E402
+from verification.bench import compile as bench_compile  # noqa: E402
+from verification.paper import case1  # noqa: E402
+from verification.peers import exudyn as peer_exudyn  # noqa: E402
+
+
+def test_case1_benchmark_solves_the_paper_case():
+    """The benchmarked solve is paper case 1: the tip the case reports, within 2 % of ABAQUS."""
+    row = bench_case1.main(["--quick"])
+    assert row["elements"] == 48 and row["newton_iterations"] > 0
+    assert row["tip_uz"] == pytest.approx(case1.tip_deflection("exact", 48)[0], rel=1e-12)
+    assert abs(row["tip_uz"] - case1.ABAQUS_TIP) <= 0.02 * abs(case1.ABAQUS_TIP)
+
+
+def test_kernels_benchmark_times_the_same_numbers():
+    """NumPy reference, Numba and Numba parallel kernels give the same energy, force and tangent (round-off)."""
+    rows = kernels.main(["--sizes", "48,288", "--repeat", "1", "--kernels", "numpy,numba,numba-parallel"])
+    assert [(r["elements"], r["kernel"]) for r in rows] == [(E, k) for E in (48, 288) for k in ("numpy", "numba", "numba-parallel")]
+    assert all(r["rel_diff"] <= 1e-12 for r in rows)
+
+
+def test_compare_backends_agree():
+    rows = compare_backends.main(["--quick"])
+    assert [r["case"] for r in rows] == ["case1", "case3b"]
+    for r in rows:
+        assert r["ok"] and r["same_newton"] and r["rel_diff_u"] <= 1e-8
+
 
 def test_assembly_back_ends_assemble_the_same_residual_and_tangent():
-    from verification.bench import assembly
-
     rows = assembly.main(["--quick", "--repeat", "1"])
     assert [r["elements"] for r in rows] == [96, 288]
     for r in rows:
@@ -17,8 +43,6 @@ def test_assembly_back_ends_assemble_the_same_residual_and_tangent():
 
 
 def test_static_solve_parallel_equals_serial_and_direct():
-    from verification.bench import static_solve
-
     rows = static_solve.main(["--quick"])
     assert len(rows) == 6 and all(r["ok"] for r in rows)
     for r in rows:
@@ -29,17 +53,12 @@ def test_static_solve_parallel_equals_serial_and_direct():
 
 
 def test_compile_warm_is_a_cache_hit_with_the_same_forms():
-    from verification.bench import compile as bench_compile
-
     (row,) = bench_compile.main(["--quick"])
     assert row["cache_hit"]
     assert row["residual_norms"][0] == pytest.approx(row["residual_norms"][1], rel=1e-14)
 
 
 def test_exudyn_peer_agrees_with_the_direct_back_end():
-    from verification.bench import exudyn_peer
-    from verification.peers import exudyn as peer_exudyn
-
     if not peer_exudyn.available():
         pytest.skip("exudyn not installed")
     rows = exudyn_peer.main(["--quick"])

@@ -21,14 +21,10 @@ Prints the curves; with ``--out`` writes DIR/fig7_case2.png and DIR/case2.json.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import numpy as np
 
 from formulation.physics.scene import load_scene
-from formulation.results import write_json
-from verification.paper import SCENES, load_curve, solve
+from verification.paper import SCENES, figure_main, load_curve, solve
 from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case2.toml"
@@ -108,24 +104,8 @@ def table(data):
     return lines
 
 
-def parse_mesh(text):
-    nx, ny = (int(v) for v in text.lower().split("x"))
-    return nx, ny
-
-
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m verification.paper.case2", description=__doc__.splitlines()[0])
-    ap.add_argument("--mesh", type=parse_mesh, default=None, help="NXxNY (default: the scene's 6x4)")
-    ap.add_argument("--out", default=None)
-    args = ap.parse_args(argv)
-    data = run(mesh=args.mesh)
-    print("\n".join(table(data)))
-    if args.out:
-        out = Path(args.out)
-        plot(data, out / PNG)
-        write_json(out / "case2.json", data)
-        print(f"wrote {out}/{PNG}, case2.json")
-    return data
+    return figure_main(argv, "case2", __doc__, run, plot, PNG, table)
 
 
 if __name__ == "__main__":

@@ -21,18 +21,13 @@ Prints the curve; with ``--out`` writes DIR/fig10_case3b.png and DIR/case3b.json
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import numpy as np
 from scipy.sparse.linalg import spsolve
 
 from formulation.physics.scene import load_scene
-from formulation.results import write_json
 from verification.direct.model import System, build_model
 from verification.direct.post import point_displacement
-from verification.paper import SCENES, load_curve, solve
-from verification.paper.case2 import parse_mesh
+from verification.paper import SCENES, figure_main, load_curve, solve
 from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case3b.toml"
@@ -107,18 +102,7 @@ def table(data):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m verification.paper.case3b", description=__doc__.splitlines()[0])
-    ap.add_argument("--mesh", type=parse_mesh, default=None, help="NXxNY (default: the scene's 24x12)")
-    ap.add_argument("--out", default=None)
-    args = ap.parse_args(argv)
-    data = run(mesh=args.mesh)
-    print("\n".join(table(data)))
-    if args.out:
-        out = Path(args.out)
-        plot(data, out / PNG)
-        write_json(out / "case3b.json", data)
-        print(f"wrote {out}/{PNG}, case3b.json")
-    return data
+    return figure_main(argv, "case3b", __doc__, run, plot, PNG, table)
 
 
 if __name__ == "__main__":

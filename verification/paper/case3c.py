@@ -22,20 +22,15 @@ Prints the output points; with ``--out`` writes DIR/fig12_case3c.png and DIR/cas
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import numpy as np
 
 from formulation.physics import shape
 from formulation.physics.scene import load_scene
-from formulation.results import write_json
 from verification.direct.model import build_model
 from verification.direct.post import nodal_displacements
 from verification.direct.run import result_of
 from verification.direct.static import solve_static
-from verification.paper import SCENES
-from verification.paper.case2 import parse_mesh
+from verification.paper import SCENES, figure_main
 from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case3c.toml"
@@ -97,22 +92,15 @@ def plot(data, path):
     save(fig, path)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m verification.paper.case3c", description=__doc__.splitlines()[0])
-    ap.add_argument("--mesh", type=parse_mesh, default=None, help="NXxNY (default: the scene's 24x12)")
-    ap.add_argument("--out", default=None)
-    args = ap.parse_args(argv)
-    data = run(mesh=args.mesh)
-    for name, u in data["points"].items():
-        print(f"{name:14s} u = ({u[0]:+.5e}, {u[1]:+.5e}, {u[2]:+.5e}) m")
+def summary(data):
+    lines = [f"{name:14s} u = ({u[0]:+.5e}, {u[1]:+.5e}, {u[2]:+.5e}) m" for name, u in data["points"].items()]
     volts = [v for layer in data["sensor_voltages"].values() for v in layer["voltages"]]
-    print(f"sensor voltages {min(volts):+.3f} to {max(volts):+.3f} V")
-    if args.out:
-        out = Path(args.out)
-        plot(data, out / PNG)
-        write_json(out / "case3c.json", {k: v for k, v in data.items() if k != "surface"})
-        print(f"wrote {out}/{PNG}, case3c.json")
-    return data
+    return lines + [f"sensor voltages {min(volts):+.3f} to {max(volts):+.3f} V"]
+
+
+def main(argv=None):
+    return figure_main(argv, "case3c", __doc__, run, plot, PNG, summary,
+                       saved=lambda data: {k: v for k, v in data.items() if k != "surface"})
 
 
 if __name__ == "__main__":

@@ -33,8 +33,8 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from formulation.algorithms.generalized_alpha import REFACTOR_AFTER, DynamicError, alpha_parameters
 from formulation.fenicsx.static import mark_symmetric, snes_options
-from verification.direct.dynamic import REFACTOR_AFTER, DynamicError, alpha_parameters
 
 OPTIONS_PREFIX = "ancf_dyn_"
 

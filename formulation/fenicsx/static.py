@@ -20,7 +20,7 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from verification.direct.static import at_roundoff
+from formulation.algorithms.newton import at_roundoff
 
 REASON = PETSc.SNES.ConvergedReason
 OPTIONS_PREFIX = "ancf_"

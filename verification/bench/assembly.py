@@ -37,7 +37,7 @@ def measure(E, repeat, lam=1.0):
     from formulation.fenicsx.problem import PlateProblem
     from formulation.physics.scene import load_scene
     from verification.direct.model import System, build_model
-    from verification.direct.static import roundoff_floor
+    from verification.direct.static import tangent_floor
 
     nx, ny = GRIDS[E]
     model = build_model(load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}}))
@@ -79,9 +79,9 @@ def measure(E, repeat, lam=1.0):
     Kd = Kd.tocsr()
     dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
     del PETSc
-    # the round-off floor of a residual in absolute coordinates (static.roundoff_floor); it grows
+    # the round-off floor of a residual in absolute coordinates (formulation.algorithms.newton); it grows
     # under refinement, so relative differences grow with it
-    floor = roundoff_floor(Kd, u[: system.nf])
+    floor = tangent_floor(Kd, u, system.q_mask)
     return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
             "direct": {"residual": t_dr, "residual_tangent": t_drk},
             "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,

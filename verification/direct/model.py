@@ -323,6 +323,11 @@ class System:
         self.edofs = edofs
         self.assembler = Assembler(np.concatenate([number[edofs], sdofs], axis=1), self.size)
 
+    @property
+    def q_mask(self):
+        """True on the coordinate unknowns, False on the voltages."""
+        return np.arange(self.size) < self.nf
+
     def split(self, u):
         """Full coordinates q (9 * nodes) and voltages phi from an unknown vector."""
         q = self.model.q0.copy()

@@ -1,11 +1,9 @@
-"""Static solver of the direct back end: Newton with the analytic tangent and load stepping.
+"""Static solver of the direct back end: Newton with the analytic tangent inside the shared load stepping.
 
-Forces and actuator voltages ramp together with the load factor lam in [0, 1].  Each step
-starts from the last converged state; when Newton fails (iteration limit, a non-finite value,
-a singular tangent) the increment is halved and retried, and after a success it grows back
-(doubling, never past the nominal step).  Convergence is judged on the energy norm
-|du . R| relative to the first iteration of the step (units of energy, so coordinates and
-voltages mix consistently).
+The load stepping (secant predictor, cut-back and regrowth) is formulation.algorithms.stepping and
+the Newton stop test formulation.algorithms.newton (the energy norm |du . R| relative to the first
+iteration of the step, or the residual at its round-off floor), both shared with the FEniCSx back
+end; here are this back end's own Newton loop and linear algebra (banded LU, MUMPS LDL^T, SuperLU).
 """
 
 from __future__ import annotations
@@ -17,31 +15,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from formulation.algorithms.newton import StopTest, roundoff_floor
+from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
 from verification.direct.model import System, build_model
 
-
-class SolveError(RuntimeError):
-    """A solve that could not be completed; carries the partial result."""
-
-    def __init__(self, message, result):
-        super().__init__(message)
-        self.result = result
+__all__ = ["LinearSolver", "MumpsLDLT", "SolveError", "StaticResult", "newton", "solve_static", "tangent_floor"]
 
 
 @dataclass
-class StaticResult:
-    system: System
+class StaticResult(LoadSteppingRun):
+    """The converged load steps (and the shared counters of formulation.algorithms.stepping)."""
+
+    system: System = None
     states: list = field(default_factory=list)  # (lam, u) of every converged step
-    iterations: list = field(default_factory=list)
-    cutbacks: int = 0
-    converged: bool = False
-    final_residual: float = float("nan")
-    timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
-    message: str = ""
 
     @property
     def u(self):
@@ -146,45 +135,18 @@ class MumpsLDLT:
             self.close()
 
 
-#: Newton is at round-off when max|R| <= ROUNDOFF_FACTOR * roundoff_floor and the energy norm stagnates
-ROUNDOFF_FACTOR = 10.0
-STAGNATION = 1e-2
+def tangent_floor(K, u, q_mask):
+    """The shared round-off floor (formulation.algorithms.newton.roundoff_floor) of a SciPy tangent K at u."""
+    return roundoff_floor(lambda x: abs(K) @ x, u, q_mask)
 
 
-def roundoff_floor(K, q):
-    """eps max_i sum_j |K_ij| |q_j| over the coordinate rows and columns (q: the first len(q) unknowns).
+def newton(system, u, lam, settings, timing, stop, log=None, linear=None):
+    """Newton iterations at a fixed load factor; returns (u, iterations, residual norm) or raises.
 
-    The rounding of a residual in absolute coordinates: each element force is a sum of terms of
-    size |K||q| that cancel (eps_m = (r_x.r_x - 1) / 2 loses the digits of r_x ~ 1).  Measured on
-    case 3b at 96 x 48 and 192 x 96: max|R| stagnates at 0.3 of this value.  (The former bound
-    100 eps max|K| max|q| was 130-180 times larger and stopped Newton one iteration early, 4e-8 off.)
+    Stops when the shared StopTest (formulation.algorithms.newton) says so: the energy norm |du.R|
+    relative to the step's first one (or the first step's), or the residual at its round-off floor.
     """
-    n = len(q)
-    absK = sp.csr_matrix((np.abs(K.data), K.indices, K.indptr), shape=K.shape)
-    v = np.zeros(K.shape[0])
-    v[:n] = np.abs(q)
-    return float(np.finfo(float).eps * (absK @ v)[:n].max(initial=0.0))
-
-
-def at_roundoff(rmax, energy, previous, floor):
-    """True when Newton can gain nothing more: the energy norm |du.R| has stopped falling (more than
-    STAGNATION times the previous iteration's; quadratic convergence falls far faster) and the residual
-    max|R| = rmax is at most ROUNDOFF_FACTOR * floor().  ``floor`` computes :func:`roundoff_floor` (or
-    its parallel twin); it is called only once the energy norm stagnates, off the usual Newton path."""
-    return previous is not None and energy > STAGNATION * previous and rmax <= ROUNDOFF_FACTOR * floor()
-
-
-def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None):
-    """Newton iterations at a fixed load factor; returns (u, iterations, residual norm, e0) or raises.
-
-    Converged when |du.R| <= tolerance * max(e0, e_floor): e0 is this step's first |du.R|, e_floor
-    that of the first nominal step, so that tiny cut-back steps are not asked to beat round-off.
-    Also converged when the residual is at its round-off floor (:func:`at_roundoff`): under a very
-    small load the floor of the absolute coordinates stops the energy norm above tolerance * e0.
-    In both cases the last update is applied, so the error left is of second order in it.
-    """
-    e0 = previous = None
-    nf = system.nf
+    q_mask = system.q_mask
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
         R, K = system.residual(u, lam)
@@ -193,68 +155,41 @@ def newton(system, u, lam, settings, timing, log=None, e_floor=0.0, linear=None)
         if not np.isfinite(rnorm):
             raise FloatingPointError("non-finite residual")
         if rnorm == 0.0:
-            return u, it - 1, rnorm, 0.0
+            return u, it - 1, rnorm
         t0 = time.perf_counter()
         du = (linear or LinearSolver()).solve(K, -R)
         timing["linear_solve"] += time.perf_counter() - t0
         if not np.all(np.isfinite(du)):
             raise FloatingPointError("singular tangent")
         energy = abs(float(du @ R))
-        e0 = energy if e0 is None else e0
-        q = u[:nf]
+        q = u
         u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if energy <= settings.tolerance * max(e0, e_floor) or at_roundoff(np.abs(R).max(), energy, previous, functools.partial(roundoff_floor, K, q)):
+        if stop.converged(energy, np.abs(R).max(), functools.partial(tangent_floor, K, q, q_mask)):
             R, _ = system.residual(u, lam, tangent=False)
-            return u, it, float(np.linalg.norm(R)), e0
-        previous = energy
+            return u, it, float(np.linalg.norm(R))
     raise FloatingPointError(f"no convergence in {settings.max_iterations} iterations")
 
 
 def solve_static(scene, model=None, progress=True, stream=sys.stderr):
-    """Solve a static scene with the direct back end; raises SolveError on failure."""
+    """Solve a static scene with the direct back end (the shared load stepping,
+    formulation.algorithms.stepping); raises SolveError on failure."""
     t_start = time.perf_counter()
     model = model or build_model(scene)
     system = System(model, reduced=True)
     settings = scene.analysis
-    res = StaticResult(system)
+    res = StaticResult(system=system)
     linear = LinearSolver()
+    stop = StopTest(settings.tolerance)
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
-    u, lam = system.initial(), 0.0
-    nominal = 1.0 / settings.load_steps
-    dlam, cuts_in_a_row, e_floor = nominal, 0, 0.0
-    while lam < 1.0 - 1e-14:
-        target = min(1.0, lam + dlam)
-        # secant predictor from the last two converged states
-        guess = u
-        if len(res.states) >= 2:
-            (l1, u1), (l0, u0) = res.states[-1], res.states[-2]
-            guess = u1 + (target - l1) / (l1 - l0) * (u1 - u0)
-        try:
-            u_new, its, rnorm, e0 = newton(system, guess, target, settings, res.timing, log, e_floor, linear)
-        except (FloatingPointError, RuntimeError) as exc:
-            res.cutbacks += 1
-            cuts_in_a_row += 1
-            if log:
-                log(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
-            if cuts_in_a_row > settings.max_cutbacks:
-                res.timing["total"] = time.perf_counter() - t_start
-                res.message = (f"static solve: Newton failed at load factor {target:.6f} after "
-                               f"{settings.max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
-                raise SolveError(res.message, res) from None
-            dlam /= 2.0
-            continue
-        u, lam = u_new, target
-        cuts_in_a_row = 0
-        if e_floor == 0.0:
-            e_floor = e0
-        res.states.append((lam, u.copy()))
-        res.iterations.append(its)
-        res.final_residual = rnorm
-        if log:
-            log(f"  load step {len(res.states):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
-        dlam = min(nominal, 2.0 * dlam)
-    res.converged = True
-    res.timing["total"] = time.perf_counter() - t_start
+
+    def solve_at(guess, lam):
+        return newton(system, guess, lam, settings, res.timing, stop, log, linear)
+
+    try:
+        step_loads(solve_at, system.initial(), settings.load_steps, settings.max_cutbacks, res, stop,
+                   on_step=lambda lam, u, its, rnorm: res.states.append((lam, u.copy())), log=log)
+    finally:
+        res.timing["total"] = time.perf_counter() - t_start
     return res

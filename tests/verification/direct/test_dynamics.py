@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from formulation.algorithms.generalized_alpha import alpha_parameters
 from formulation.physics.histories import parse_history
 from formulation.physics.scene import SceneError, parse_scene
-from verification.direct.dynamic import alpha_parameters
 from verification.direct.run import run_direct
 
 L, WIDTH, H, E, RHO = 0.5, 0.05, 1e-3, 200e9, 7800.0

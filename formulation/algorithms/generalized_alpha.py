@@ -1,0 +1,318 @@
+"""Generalized-alpha time integration (Chung-Hulbert), shared by both back ends.
+
+    M a + C v + dPi/dq (q, phi; t) = 0,   dPi/dphi_s (q, phi; t) = 0     (paper eq. 54)
+
+Sensor voltages have no inertia: their equation is algebraic (no rates on them).  One parameter
+rho_inf in [0, 1], the spectral radius at infinite frequency (rho_inf = 1: no numerical
+dissipation, the trapezoidal rule):
+
+    alpha_m = (2 rho - 1) / (rho + 1), alpha_f = rho / (rho + 1),
+    gamma = 1/2 - alpha_m + alpha_f,   beta = (1 - alpha_m + alpha_f)^2 / 4,
+    residual at q_{n+1-af} = (1 - af) q_{n+1} + af q_n, inertia at a_{n+1-am}, loads at t_{n+1-af}.
+
+Newton per step is *modified*: the factorization of the effective tangent
+(1-am)/(beta h^2) M + (1-af) K (+ (1-af) gamma/(beta h) C) is reused while it converges within
+REFACTOR_AFTER iterations (in dynamics the mass term dominates it and it changes slowly),
+refreshed otherwise; the converged state is the same, to tolerance.  The stop test is the statics'
+one (:class:`formulation.algorithms.newton.StopTest`).  Fixed steps with Newton-failure cut-back and
+regrowth, or adaptive steps from the local error estimate e = h^2 (beta - 1/6) (a_{n+1} - a_n)
+(Zienkiewicz-Xie).  Steps end on the output times.  The work of the forces is summed as the scheme
+applies them.
+
+The loop works on this rank's part of the unknowns as NumPy arrays; a back end supplies the rest
+through an adapter with the members of :class:`DynamicBackEnd`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from formulation.algorithms.newton import StopTest, roundoff_floor
+
+#: modified Newton: the effective tangent's factorization is reused across iterations and steps and
+#: refreshed when a step needs more than this many iterations, when the step size changes, or after a failure
+REFACTOR_AFTER = 8
+
+
+class DynamicError(RuntimeError):
+    """A time integration that could not be completed; carries the partial result."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
+class TangentCoefficients(NamedTuple):
+    """K_eff = k K + m M + c C: the derivative of the step's residual with respect to q_{n+1}."""
+
+    k: float
+    m: float
+    c: float
+
+
+class AlphaParameters(NamedTuple):
+    """(alpha_m, alpha_f, gamma, beta) of Chung-Hulbert."""
+
+    alpha_m: float
+    alpha_f: float
+    gamma: float
+    beta: float
+
+    def tangent(self, h):
+        """The effective tangent's coefficients at step h."""
+        am, af, gamma, beta = self
+        # K_eff = (1 - af) K + (1 - am) / (beta h^2) M + (1 - af) gamma / (beta h) C
+        return TangentCoefficients(1.0 - af, (1.0 - am) / (beta * h * h), (1.0 - af) * gamma / (beta * h))
+
+
+def alpha_parameters(rho_inf):
+    """(alpha_m, alpha_f, gamma, beta) of Chung-Hulbert for a spectral radius rho_inf."""
+    # alpha_m = (2 rho - 1) / (rho + 1), alpha_f = rho / (rho + 1)
+    am = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0)
+    af = rho_inf / (rho_inf + 1.0)
+    # gamma = 1/2 - alpha_m + alpha_f, beta = (1 - alpha_m + alpha_f)^2 / 4
+    return AlphaParameters(am, af, 0.5 - am + af, 0.25 * (1.0 - am + af) ** 2)
+
+
+def newmark(p, h, u_new, u_old, v_old, a_old, rates):
+    """a_{n+1}, v_{n+1} from q_{n+1} (Newmark relations); ``rates`` False where there are none (voltages)."""
+    # a_{n+1} = (q_{n+1} - q_n - h v_n) / (beta h^2) - (1 / (2 beta) - 1) a_n
+    a_new = (u_new - u_old - h * v_old) / (p.beta * h * h) - (0.5 / p.beta - 1.0) * a_old
+    a_new[~rates] = 0.0
+    # v_{n+1} = v_n + h ((1 - gamma) a_n + gamma a_{n+1})
+    return a_new, v_old + h * ((1.0 - p.gamma) * a_old + p.gamma * a_new)
+
+
+class DynamicBackEnd(Protocol):
+    """What the time loop asks of a back end (vectors: this rank's part of the unknowns, NumPy arrays)."""
+
+    q_mask: np.ndarray  # True on the coordinates, False on the sensor voltages
+    damped: bool  # whether there is a damping matrix C
+
+    def sum(self, value: float) -> float: ...  # over the ranks
+    def max(self, value: float) -> float: ...
+    def residual(self, u, t, tangent: TangentCoefficients | None = None) -> np.ndarray: ...  # dPi/du (u; t) - F(t)
+    def factor(self) -> bool: ...  # factor the K_eff of the last residual(..., tangent); False: singular
+    def solve(self, rhs) -> np.ndarray | None: ...  # K_eff^-1 rhs with the kept factorization; None: failed
+    def abs_tangent_times(self, x) -> np.ndarray: ...  # |K_eff| x (the round-off floor)
+    def mass_times(self, x) -> np.ndarray: ...
+    def damping_times(self, x) -> np.ndarray: ...
+    def consistent_voltages(self, u) -> np.ndarray: ...  # u with K_pp dphi = -R_p at t = 0 solved
+    def mass_solve(self, rhs) -> np.ndarray: ...  # a: M a = rhs on the rows with inertia, 0 elsewhere
+    def force_values(self, t) -> np.ndarray: ...  # F(t), zero on the voltages
+    def record(self, t, u, v) -> dict: ...  # "t", energies "kinetic", "strain", "electric", outputs
+
+
+@dataclass
+class DynamicRun:
+    """Recorded states and counters of a time integration (a back end's result extends it)."""
+
+    records: list = field(default_factory=list)  # dicts from DynamicBackEnd.record, with "work"
+    steps: int = 0
+    rejected: int = 0
+    iterations: list = field(default_factory=list)
+    converged: bool = False
+    message: str = ""
+    timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
+
+
+@contextmanager
+def _timed(timing, key):
+    t0 = time.perf_counter()
+    try:
+        yield
+    finally:
+        timing[key] += time.perf_counter() - t0
+
+
+class StepControl:
+    """The step size h in [h_min, h_max]: h_max = time_step, h_min = min_time_step or time_step / 2^max_cutbacks.
+
+    Fixed steps: a Newton failure halves h, each accepted step doubles it back (never past h_max).
+    Adaptive: a step whose error estimate exceeds error_tolerance * scale is rejected and h halved;
+    below a tenth of it, h grows by 1.5.  A trial step ends on the next output time and the end time.
+    """
+
+    def __init__(self, settings):
+        self.h_max = self.h = settings.time_step
+        self.h_min = settings.min_time_step or settings.time_step / 2**settings.max_cutbacks
+        self.adaptive, self.tolerance = settings.adaptive, settings.error_tolerance
+
+    def trial(self, t, next_out, end_time):
+        return min(self.h, next_out - t, end_time - t)
+
+    def at_minimum(self, h_try):
+        return h_try <= self.h_min * (1 + 1e-9)
+
+    def cut(self, h_try):
+        self.h = max(0.5 * h_try, self.h_min)
+
+    def judge(self, err, scale, h_try):
+        """Adaptive steps: accept (True, possibly growing h) or reject (False, h halved) a converged step."""
+        if err > self.tolerance * scale and not self.at_minimum(h_try):
+            self.cut(h_try)
+            return False
+        if err < 0.1 * self.tolerance * scale:
+            self.h = min(1.5 * h_try, self.h_max)
+        return True
+
+    def accepted(self):
+        if not self.adaptive and self.h < self.h_max:
+            self.h = min(2.0 * self.h, self.h_max)  # regrowth after a cut-back
+
+
+class ModifiedNewton:
+    """Newton per time step on q_{n+1} with the effective tangent's factorization kept (REFACTOR_AFTER)."""
+
+    def __init__(self, backend, p, settings, timing):
+        self.backend, self.p, self.timing = backend, p, timing
+        self.max_iterations = settings.max_iterations
+        self.stop = StopTest(settings.tolerance)
+        self.factored_h = None  # the step size of the kept factorization; None: none kept
+
+    def effective_residual(self, u_new, t, h, state, tangent):
+        """R(q_{n+1}) of the step from state = (u, v, a) at t; with ``tangent`` K_eff is assembled too."""
+        p, be = self.p, self.backend
+        u, v, a = state
+        a_new, v_new = newmark(p, h, u_new, u, v, a, be.q_mask)
+        # residual at q_{n+1-af} = (1 - af) q_{n+1} + af q_n, loads at t_{n+1-af} = t_n + (1 - af) h
+        u_a = (1.0 - p.alpha_f) * u_new + p.alpha_f * u
+        with _timed(self.timing, "assembly"):
+            R = be.residual(u_a, t + (1.0 - p.alpha_f) * h, p.tangent(h) if tangent else None)
+        # R += M a_{n+1-am},  a_{n+1-am} = (1 - am) a_{n+1} + am a_n
+        R = R + be.mass_times((1.0 - p.alpha_m) * a_new + p.alpha_m * a)
+        if be.damped:  # R += C v_{n+1-af},  v_{n+1-af} = (1 - af) v_{n+1} + af v_n
+            R = R + be.damping_times((1.0 - p.alpha_f) * v_new + p.alpha_f * v)
+        return R
+
+    def update(self, R, h, fresh):
+        """du = -K_eff^-1 R (factoring K_eff first when ``fresh``); None when the linear algebra failed."""
+        be = self.backend
+        with _timed(self.timing, "linear_solve"):
+            if fresh:
+                if not be.factor():
+                    return None
+                self.factored_h = h
+            du = be.solve(-R)
+        if du is None or not math.isfinite(be.sum(float(du @ du))):
+            return None
+        return du
+
+    def solve_step(self, t, h, state):
+        """q_{n+1} of the step h from state = (u, v, a) at t: (q_{n+1} or None when Newton failed, iterations, |R|)."""
+        be = self.backend
+        if self.factored_h != h:
+            self.factored_h = None  # the effective tangent depends on the step
+        # predictor: q_{n+1} = q_n (a Taylor predictor q + h v + h^2/2 a overshoots the membrane
+        # strains after a concentrated load and doubles the Newton iterations)
+        u_new = state[0].copy()
+        self.stop.start()
+        rnorm, its = float("nan"), 0
+        for its in range(1, self.max_iterations + 1):  # noqa: B007  (its is reported after the loop)
+            if self.factored_h is not None and its > REFACTOR_AFTER:
+                self.factored_h = None  # modified Newton is slow here: refresh the tangent
+            fresh = self.factored_h is None
+            R = self.effective_residual(u_new, t, h, state, tangent=fresh)
+            rnorm = math.sqrt(be.sum(float(R @ R)))
+            if not math.isfinite(rnorm):
+                break
+            du = self.update(R, h, fresh)
+            if du is None:
+                break
+            energy = abs(be.sum(float(du @ R)))
+            rmax = be.max(float(np.abs(R).max(initial=0.0)))
+            floor = functools.partial(roundoff_floor, be.abs_tangent_times, u_new, be.q_mask, be.max)
+            u_new = u_new + du
+            if self.stop.converged(energy, rmax, floor, exact=fresh):
+                return u_new, its, rnorm
+        self.factored_h = None
+        return None, its, rnorm
+
+
+def _q_norm(backend, x):
+    """sqrt(sum of x_i^2 over the coordinates), over the ranks."""
+    xq = x[backend.q_mask]
+    return math.sqrt(backend.sum(float(xq @ xq)))
+
+
+def local_error(backend, p, h, a_new, a_old):
+    """The local error estimate of Zienkiewicz-Xie, e = h^2 |beta - 1/6| |a_{n+1} - a_n| (coordinates)."""
+    return h**2 * abs(p.beta - 1.0 / 6.0) * _q_norm(backend, a_new - a_old)
+
+
+def initial_state(backend, u0):
+    """(u, v, a) at t = 0: sensor voltages consistent with the initial shape (K_pp dphi = -R_p),
+    at rest (v = 0), and the consistent acceleration M a = -R(u; 0) on the rows with inertia."""
+    u = backend.consistent_voltages(u0.copy())
+    a = backend.mass_solve(-backend.residual(u, 0.0))
+    return u, np.zeros_like(u), a
+
+
+def _record(backend, run, t, u, v, work):
+    rec = backend.record(t, u, v)
+    rec["work"] = work
+    run.records.append(rec)
+
+
+def integrate(backend, settings, run, u0, log=None):
+    """Integrate from u0 (this rank's unknowns, at rest) to settings.end_time; fills ``run`` (a DynamicRun).
+
+    ``settings``: rho_inf, time_step, end_time, output_interval, min_time_step, max_cutbacks, adaptive,
+    error_tolerance, max_iterations, tolerance.  Raises DynamicError (with ``run``) when a step fails
+    at the smallest step size or an initial solve fails.
+    """
+    p = alpha_parameters(settings.rho_inf)
+    try:
+        u, v, a = initial_state(backend, u0)
+    except FloatingPointError as exc:
+        run.message = f"dynamic solve: {exc}"
+        raise DynamicError(run.message, run) from None
+    t, work, end = 0.0, 0.0, settings.end_time
+    _record(backend, run, t, u, v, work)
+    dt_out = settings.output_interval or settings.time_step
+    next_out = dt_out
+    control = StepControl(settings)
+    newton = ModifiedNewton(backend, p, settings, run.timing)
+    while t < end * (1 - 1e-12):
+        h = control.trial(t, next_out, end)
+        u_new, its, rnorm = newton.solve_step(t, h, (u, v, a))
+        if u_new is None:
+            run.rejected += 1
+            if control.at_minimum(h):
+                run.message = (f"dynamic solve: Newton failed at t = {t + h:.6g} s with the smallest step "
+                               f"{h:.3g} s; last converged time {t:.6g} s")
+                raise DynamicError(run.message, run)
+            control.cut(h)
+            if log:
+                log(f"  step to t = {t + h:.6g} s failed; time step halved to {control.h:.3g} s")
+            continue
+        a_new, v_new = newmark(p, h, u_new, u, v, a, backend.q_mask)
+        if control.adaptive:
+            # the estimate against the step's displacement, scale = max(|q_{n+1} - q_n|, 1e-12 |q_n|)
+            scale = max(_q_norm(backend, u_new - u), 1e-12 * _q_norm(backend, u))
+            if not control.judge(local_error(backend, p, h, a_new, a), scale, h):
+                run.rejected += 1
+                continue
+        # work of the forces as the scheme applies them: F(t_{n+1-af}) . (q_{n+1} - q_n)
+        work += backend.sum(float(backend.force_values(t + (1.0 - p.alpha_f) * h) @ (u_new - u)))
+        t += h
+        u, v, a = u_new, v_new, a_new
+        run.steps += 1
+        run.iterations.append(its)
+        control.accepted()
+        if t >= next_out * (1 - 1e-9) or t >= end * (1 - 1e-12):
+            _record(backend, run, t, u, v, work)
+            next_out += dt_out
+            if log:
+                r = run.records[-1]
+                log(f"  t = {t:.5g} s  step {run.steps}  h = {h:.3g} s  {its} Newton its  "
+                    f"last |R| = {rnorm:.2e}  T = {r['kinetic']:.4e} U = {r['strain']:.4e} W = {r['work']:.4e} J")
+    run.converged = True
+    return run

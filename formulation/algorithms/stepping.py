@@ -1,0 +1,94 @@
+"""Static load stepping, shared by both back ends.
+
+Forces and actuator voltages ramp together with the load factor lam in [0, 1].  Each step
+starts from a secant predictor through the last two converged states; when Newton fails
+(iteration limit, a non-finite value, a singular tangent) the increment is halved and retried
+(at most ``max_cutbacks`` times in a row), and after a success it grows back (doubling, never
+past the nominal step 1 / load_steps).  The Newton solve itself is the back end's (its own loop,
+or PETSc SNES), given as a "solve at load factor" callable that uses the shared
+:class:`formulation.algorithms.newton.StopTest`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+#: what a failed Newton solve raises: FloatingPointError (iteration limit, non-finite values) or
+#: RuntimeError (a factorization the linear solver refused: SciPy's, PETSc's)
+NEWTON_FAILURES = (FloatingPointError, RuntimeError)
+
+
+class SolveError(RuntimeError):
+    """A solve that could not be completed; carries the partial result."""
+
+    def __init__(self, message, result):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class LoadSteppingRun:
+    """The counters of a load-stepped solve (a back end's result extends it with its states)."""
+
+    iterations: list = field(default_factory=list)  # Newton iterations of every converged step
+    cutbacks: int = 0
+    converged: bool = False
+    final_residual: float = float("nan")
+    message: str = ""
+    timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
+
+
+def secant_predictor(history, target, u):
+    """The start of Newton at load factor ``target``: u when fewer than two steps converged, else
+
+        u_guess = u_1 + (target - lam_1) / (lam_1 - lam_0) (u_1 - u_0)
+
+    through the last two converged states (lam_0, u_0), (lam_1, u_1) of ``history``."""
+    if len(history) < 2:
+        return u
+    (l1, u1), (l0, u0) = history[-1], history[-2]
+    return u1 + (target - l1) / (l1 - l0) * (u1 - u0)
+
+
+def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, log=None):
+    """Load stepping from lam = 0 (state u0, this rank's unknowns) to lam = 1; returns the last state.
+
+    ``solve_at(guess, lam)`` -> (u, iterations, |R|) runs Newton at load factor lam from guess and
+    raises one of NEWTON_FAILURES when it fails; ``stop`` is the StopTest it uses (started here before
+    every solve, accepted after every success); ``on_step(lam, u, iterations, |R|)`` records a
+    converged step.  ``run`` (a LoadSteppingRun) receives the counters.  Raises SolveError (with
+    ``run``) when a step still fails after ``max_cutbacks`` halvings in a row.
+    """
+    nominal = 1.0 / load_steps
+    u, lam, dlam, cuts_in_a_row = u0, 0.0, nominal, 0
+    history = []  # the last two converged (lam, u)
+    while lam < 1.0 - 1e-14:
+        target = min(1.0, lam + dlam)
+        guess = secant_predictor(history, target, u)
+        stop.start()
+        try:
+            u_new, its, rnorm = solve_at(guess, target)
+        except NEWTON_FAILURES as exc:
+            run.cutbacks += 1
+            cuts_in_a_row += 1
+            if log:
+                log(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
+            if cuts_in_a_row > max_cutbacks:
+                run.message = (f"static solve: Newton failed at load factor {target:.6f} after "
+                               f"{max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
+                raise SolveError(run.message, run) from None
+            dlam /= 2.0
+            continue
+        u, lam, cuts_in_a_row = u_new, target, 0
+        stop.accept()
+        history = (history + [(lam, u)])[-2:]
+        run.iterations.append(its)
+        run.final_residual = rnorm
+        if on_step:
+            on_step(lam, u, its, rnorm)
+        if log:
+            log(f"  load step {len(run.iterations):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
+        # regrowth: double, never past the nominal step
+        dlam = min(nominal, 2.0 * dlam)
+    run.converged = True
+    return u

@@ -47,6 +47,8 @@ class DynamicProblem:
         self.phi_local = slice(self.q_local.stop, self.hi - self.lo)
         rows = np.arange(self.lo, self.hi, dtype=PETSc.IntType)
         self.q_rows, self.phi_rows = rows[rows < self.nf], rows[rows >= self.nf]
+        self.inertia_free_rows = self.phi_rows  # owned rows without inertia: the voltages
+        self.points = [p.at for p in scene.outputs]
         ncells = len(problem.element_of)
         self._act_index = {k: _cell_index(getattr(problem.data, k), ncells) for k in ("n_act", "m_act", "w_act")}
         self.M = self._mass()
@@ -129,6 +131,11 @@ class DynamicProblem:
 
     def q_max(self, x):
         return self.comm.allreduce(float(np.abs(x.getArray(readonly=True)[self.q_local]).max(initial=0.0)), op=MPI.MAX)
+
+    def record(self, t, u, v):
+        """The recorded state at t: output-point displacements, energies, and the whole u (on every rank, for the outputs)."""
+        self.set_loads(t)
+        return {"t": t, "u": self.problem.gather(u), "points": self.point_displacements(u, self.points), **self.energies(u, v)}
 
     def energies(self, u, v):
         """Kinetic, strain and electric (enthalpy minus strain) energy, as verification.direct.dynamic.energies

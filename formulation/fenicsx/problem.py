@@ -207,6 +207,12 @@ class PlateProblem:
     def new_residual_vector(self):
         return self.P.createVecRight()
 
+    @property
+    def q_mask(self):
+        """True on this rank's coordinate unknowns (the Vec's local part), False on its sensor voltages."""
+        lo, hi = self.f.getOwnershipRange()
+        return np.arange(lo, hi) < self.nf
+
     def energy(self, u, lam):
         """Pi(u, lam), the total potential (its form is compiled on first use)."""
         if self._Pi_form is None:

@@ -1,13 +1,13 @@
-"""Static solver of the FEniCSx back end: PETSc SNES Newton inside the direct back end's load stepping.
+"""Static solver of the FEniCSx back end: PETSc SNES Newton inside the shared load stepping.
 
-The stepping is that of verification.direct.static: forces and actuator voltages ramp with lam;
-secant predictor from the last two converged states; on failure the increment is halved (at most
-max_cutbacks times in a row), after a success it doubles back, never past the nominal step.  SNES
-does the Newton iterations (newtonls with the basic line search: a full Newton step, the default
-backtracking stalls on these problems) with the direct back end's convergence test, installed as
-SNES's convergence test: |du.R| <= tolerance * max(e0, e_floor), or the residual at its round-off
-floor with a stagnating energy norm (verification.direct.static.at_roundoff, the same floor estimate
-roundoff_floor), so both back ends stop at the same iterate.
+The stepping is formulation.algorithms.stepping (shared with the direct back end): forces and
+actuator voltages ramp with lam; secant predictor from the last two converged states; on failure
+the increment is halved (at most max_cutbacks times in a row), after a success it doubles back,
+never past the nominal step.  SNES does the Newton iterations (newtonls with the basic line search:
+a full Newton step, the default backtracking stalls on these problems) with the shared stop test
+(formulation.algorithms.newton.StopTest) installed as SNES's convergence test: |du.R| <= tolerance
+* max(e0, e_floor), or the residual at its round-off floor with a stagnating energy norm, so both
+back ends stop at the same iterate.
 """
 
 from __future__ import annotations
@@ -20,32 +20,23 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from formulation.algorithms.newton import at_roundoff
+from formulation.algorithms.newton import StopTest, roundoff_floor
+from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
 
 REASON = PETSc.SNES.ConvergedReason
 OPTIONS_PREFIX = "ancf_"
 
-
-class FenicsxSolveError(RuntimeError):
-    """A static solve that could not be completed; carries the partial result."""
-
-    def __init__(self, message, result):
-        super().__init__(message)
-        self.result = result
+#: a static solve that could not be completed (the shared SolveError; carries the partial result)
+FenicsxSolveError = SolveError
 
 
 @dataclass
-class FenicsxStaticResult:
+class FenicsxStaticResult(LoadSteppingRun):
     """Converged load steps (load factor, Newton iterations, output-point displacements) and the last state."""
 
-    problem: object
+    problem: object = None
     states: list = field(default_factory=list)  # (lam, iterations, point displacements (P, 3))
     u: object = None  # PETSc vector of the last converged state
-    cutbacks: int = 0
-    converged: bool = False
-    final_residual: float = float("nan")
-    timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
-    message: str = ""
 
 
 def default_linear_solver(comm):
@@ -111,17 +102,36 @@ def mark_symmetric(A):
     A.setOption(PETSc.Mat.Option.SYMMETRY_ETERNAL, True)
 
 
+def abs_mult(A, x):
+    """|A| x on this rank's rows, for this rank's part x of a vector (|A|: A's entries' magnitudes, a
+    new matrix on the same rows; built only when the round-off floor is asked for)."""
+    ai, aj, av = A.getValuesCSR()
+    absA = PETSc.Mat().createAIJ(size=A.getSizes(), csr=(ai, aj, np.abs(av)), comm=A.getComm())
+    absA.assemble()
+    xv, yv = absA.createVecs()
+    xv.setArray(x)
+    absA.mult(xv, yv)
+    out = yv.getArray().copy()
+    for obj in (absA, xv, yv):
+        obj.destroy()
+    return out
+
+
+def max_over_ranks(comm):
+    """The reduce_max of the shared round-off floor on ``comm``."""
+    return lambda value: comm.allreduce(value, op=MPI.MAX)
+
+
 class NewtonSolver:
-    """SNES on the problem's unknowns, with the direct back end's convergence test and progress lines."""
+    """SNES on the problem's unknowns, with the shared stop test (``stop``) and progress lines."""
 
     def __init__(self, problem, settings, petsc_options=None, log=None):
         self.problem, self.settings, self.log = problem, settings, log
         comm = problem.comm
         self.lam = 0.0
-        self.e0, self.e_floor = None, 0.0
+        self.stop = StopTest(settings.tolerance)
         self.calls = 0.0  # seconds in residual/tangent callbacks
         self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
-        self.previous = None  # the last iteration's |du.R|
         self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
         mark_symmetric(self.K)
         self.snes = PETSc.SNES().create(comm)
@@ -156,17 +166,11 @@ class NewtonSolver:
         self.calls += time.perf_counter() - t0
 
     def _roundoff_floor(self, snes):
-        """eps max_i sum_j |K_ij| |q_j| over the coordinate rows and columns
-        (verification.direct.static.roundoff_floor) at the iterate before the last update, x + Y
-        (SNES stepped x <- x - Y); K is still the tangent there.  From each rank's rows."""
-        nf, comm = self.problem.nf, self.problem.comm
-        q = np.abs(self.problem.gather(snes.getSolution()) + self.problem.gather(snes.getSolutionUpdate()))
-        q[nf:] = 0.0
-        ai, aj, av = self.K.getValuesCSR()
-        lo = self.K.getOwnershipRange()[0]
-        rows = np.repeat(np.arange(len(ai) - 1), np.diff(ai))
-        sums = np.bincount(rows, weights=np.abs(av) * q[aj], minlength=len(ai) - 1)[: max(0, nf - lo)]
-        return comm.allreduce(float(np.finfo(float).eps * sums.max(initial=0.0)), op=MPI.MAX)
+        """The shared round-off floor (formulation.algorithms.newton.roundoff_floor) at the iterate before
+        the last update, x + Y (SNES stepped x <- x - Y); K is still the tangent there.  |K| x by a
+        distributed product, from each rank's rows."""
+        q = snes.getSolution().getArray(readonly=True) + snes.getSolutionUpdate().getArray(readonly=True)
+        return roundoff_floor(lambda x: abs_mult(self.K, x), q, self.problem.q_mask, max_over_ranks(self.problem.comm))
 
     def _converged(self, snes, it, norms):
         fnorm = norms[2]
@@ -177,13 +181,11 @@ class NewtonSolver:
         energy = abs(snes.getSolutionUpdate().dot(self.R_prev))
         if not np.isfinite(energy):
             return REASON.DIVERGED_FNORM_NAN
-        self.e0 = energy if self.e0 is None else self.e0
         rnorm = self.R_prev.norm()  # collective: on every rank, logged on rank 0
         if self.log:
             self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
         rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
-        previous, self.previous = self.previous, energy
-        if energy <= self.settings.tolerance * max(self.e0, self.e_floor) or at_roundoff(rmax, energy, previous, lambda: self._roundoff_floor(snes)):
+        if self.stop.converged(energy, rmax, lambda: self._roundoff_floor(snes)):
             return REASON.CONVERGED_FNORM_RELATIVE
         if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
             return REASON.CONVERGED_FNORM_ABS
@@ -191,8 +193,9 @@ class NewtonSolver:
 
     # ------------------------------------------------------------------ one load step
     def solve(self, x, lam):
-        """Newton at load factor lam from x (updated in place): (iterations, |R|, e0) or raises FloatingPointError."""
-        self.lam, self.e0, self.previous = lam, None, None
+        """Newton at load factor lam from x (updated in place): (iterations, |R|) or raises FloatingPointError.
+        The caller starts ``stop`` (formulation.algorithms.stepping.step_loads does)."""
+        self.lam = lam
         t0, c0 = time.perf_counter(), self.calls
         try:
             self.snes.solve(None, x)
@@ -203,7 +206,7 @@ class NewtonSolver:
         reason = self.snes.getConvergedReason()
         if reason <= 0:
             raise FloatingPointError(failure_message(reason, self.snes))
-        return self.snes.getIterationNumber(), self.R_cur.norm(), self.e0 or 0.0
+        return self.snes.getIterationNumber(), self.R_cur.norm()
 
 
 def failure_message(reason, snes):
@@ -219,7 +222,8 @@ def failure_message(reason, snes):
 
 
 def solve_static(problem, settings, points=(), progress=True, petsc_options=None, stream=sys.stderr):
-    """Load-stepped static solve; records the output-point displacements of every converged step.
+    """Load-stepped static solve (formulation.algorithms.stepping.step_loads with SNES at each load factor);
+    records the output-point displacements of every converged step.
 
     Raises FenicsxSolveError (with the partial result) when a step fails after max_cutbacks halvings.
     """
@@ -228,58 +232,26 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress and comm.rank == 0 else None
     assembly0 = problem.timing["assembly"]
     newton = NewtonSolver(problem, settings, petsc_options, log)
-    try:
-        return _step(problem, settings, points, newton, log, t_start, assembly0)
-    finally:
-        newton.close()
+    res = FenicsxStaticResult(problem=problem, u=problem.initial())
+    x = problem.initial()  # SNES's solution vector
 
-
-def _step(problem, settings, points, newton, log, t_start, assembly0):
-    """The load-stepping loop of solve_static."""
-    res = FenicsxStaticResult(problem)
-    u, lam = problem.initial(), 0.0
-    history = []  # the last two converged (lam, u)
-    nominal = 1.0 / settings.load_steps
-    dlam, cuts_in_a_row = nominal, 0
-    res.u = u
-    while lam < 1.0 - 1e-14:
-        target = min(1.0, lam + dlam)
-        guess = u.copy()
-        if len(history) >= 2:  # secant predictor from the last two converged states
-            (l1, u1), (l0, u0) = history[-1], history[-2]
-            guess.axpy((target - l1) / (l1 - l0), u1 - u0)
+    def solve_at(guess, lam):
+        x.setArray(guess)
         try:
-            its, rnorm, e0 = newton.solve(guess, target)
+            its, rnorm = newton.solve(x, lam)
+        finally:
             res.timing["linear_solve"] += newton.linear_time
-        except FloatingPointError as exc:
-            res.timing["linear_solve"] += newton.linear_time
-            res.cutbacks += 1
-            cuts_in_a_row += 1
-            if log:
-                log(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
-            if cuts_in_a_row > settings.max_cutbacks:
-                res.message = (f"static solve: Newton failed at load factor {target:.6f} after "
-                               f"{settings.max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
-                _finish(res, problem, t_start, assembly0)
-                raise FenicsxSolveError(res.message, res) from None
-            dlam /= 2.0
-            continue
-        u, lam = guess, target
-        cuts_in_a_row = 0
-        if newton.e_floor == 0.0:
-            newton.e_floor = e0
-        history = (history + [(lam, u)])[-2:]
-        res.u = u
-        res.states.append((lam, its, problem.point_displacements(u, points)))
-        res.final_residual = rnorm
-        if log:
-            log(f"  load step {len(res.states):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
-        dlam = min(nominal, 2.0 * dlam)
-    res.converged = True
-    _finish(res, problem, t_start, assembly0)
+        return x.getArray().copy(), its, rnorm
+
+    def on_step(lam, u, its, rnorm):
+        res.u = problem.initial()
+        res.u.setArray(u)
+        res.states.append((lam, its, problem.point_displacements(res.u, points)))
+
+    try:
+        step_loads(solve_at, res.u.getArray().copy(), settings.load_steps, settings.max_cutbacks, res, newton.stop, on_step, log)
+    finally:
+        res.timing["total"] = time.perf_counter() - t_start
+        res.timing["assembly"] = problem.timing["assembly"] - assembly0
+        newton.close()
     return res
-
-
-def _finish(res, problem, t_start, assembly0):
-    res.timing["total"] = time.perf_counter() - t_start
-    res.timing["assembly"] = problem.timing["assembly"] - assembly0

@@ -87,25 +87,50 @@ def result_dict(scene, backend, form, steps, sensor_voltages, solver, timing, ex
     return out
 
 
+def point_entries(scene, displacements):
+    """The scene's output points with their displacements [ux, uy, uz] (m), one (3,) row per point."""
+    return [{"name": p.name, "at": list(p.at), "displacement": list(map(float, d))}
+            for p, d in zip(scene.outputs, displacements, strict=True)]
+
+
+def step_entry(lam, iterations, scene, displacements):
+    """One converged load step of a static solve: load factor, Newton iterations, output-point displacements."""
+    return {"load_factor": lam, "newton_iterations": iterations, "points": point_entries(scene, displacements)}
+
+
+def _model_entries(model, nf):
+    return {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
+            "unknowns": {"coordinates": nf, "voltages": model.num_phi}}
+
+
+def static_result_dict(scene, backend, model, nf, steps, sensor_voltages, run, timing, extra=None):
+    """The result dict of a (possibly partial) static solve of either back end; ``steps`` from step_entry,
+    ``run`` the solve's counters (formulation.algorithms.stepping.LoadSteppingRun)."""
+    solver = {"converged": run.converged, "load_steps": len(steps), "cutbacks": run.cutbacks,
+              "newton_iterations": list(run.iterations),
+              "final_residual": float(run.final_residual) if np.isfinite(run.final_residual) else None,
+              "message": run.message}
+    return result_dict(scene, backend, model.form, steps, sensor_voltages, solver, timing, {**_model_entries(model, nf), **(extra or {})})
+
+
 def history_entry(t, scene, displacements, sensor_voltages, record):
     """One recorded time of a dynamic run: output-point displacements, sensor voltages, energies."""
     return {"t": t,
-            "points": [{"name": p.name, "at": list(p.at), "displacement": list(map(float, d))}
-                       for p, d in zip(scene.outputs, displacements, strict=True)],
+            "points": point_entries(scene, displacements),
             "sensor_voltages": sensor_voltages,
             "energy": {k: record[k] for k in ("kinetic", "strain", "electric", "work")}}
 
 
 def dynamic_result_dict(scene, backend, model, nf, history, res, timing, extra=None):
-    """The result dict of a (possibly partial) dynamic run of either back end; ``history`` from history_entry."""
+    """The result dict of a (possibly partial) dynamic run of either back end; ``history`` from history_entry,
+    ``res`` the run's counters (formulation.algorithms.generalized_alpha.DynamicRun)."""
     last = history[-1] if history else None
     steps = [{"load_factor": 1.0, "t": h["t"], "newton_iterations": None, "points": h["points"]} for h in history[-1:]]
     a = scene.analysis
     solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
               "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
               "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
-    ext = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
-           "unknowns": {"coordinates": nf, "voltages": model.num_phi}, "history": history, **(extra or {})}
+    ext = {**_model_entries(model, nf), "history": history, **(extra or {})}
     return result_dict(scene, backend, model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, ext)
 
 

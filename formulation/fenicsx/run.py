@@ -12,7 +12,7 @@ from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, solve_static
 from formulation.physics.scene import SceneError
-from formulation.results import result_dict, write_json
+from formulation.results import static_result_dict, step_entry, write_json
 from verification.direct.model import build_model
 from verification.direct.post import sensor_voltages
 
@@ -43,25 +43,10 @@ def _is_number(tok):
 def result_of(scene, res, timing):
     """The result dict of a (possibly partial) static solve, in the direct back end's shape."""
     problem = res.problem
-    model = problem.model
-    steps = [{"load_factor": lam, "newton_iterations": its,
-              "points": [{"name": p.name, "at": list(p.at), "displacement": disp[k].tolist()}
-                         for k, p in enumerate(scene.outputs)]}
-             for lam, its, disp in res.states]
-    phi = problem.voltages(res.u)
-    solver = {
-        "converged": res.converged,
-        "load_steps": len(res.states),
-        "cutbacks": res.cutbacks,
-        "newton_iterations": [its for _, its, _ in res.states],
-        "final_residual": float(res.final_residual) if res.states else None,
-        "message": res.message,
-    }
-    extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
-             "unknowns": {"coordinates": problem.nf, "voltages": model.num_phi},
-             "mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank},
-             "dolfinx": fc.dolfinx.__version__}
-    return result_dict(scene, "fenicsx", model.form, steps, sensor_voltages(model, phi), solver, timing, extra)
+    steps = [step_entry(lam, its, scene, disp) for lam, its, disp in res.states]
+    extra = {"mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
+    return static_result_dict(scene, "fenicsx", problem.model, problem.nf, steps, sensor_voltages(problem.model, problem.voltages(res.u)),
+                              res, timing, extra)
 
 
 def write_fields(out, res):

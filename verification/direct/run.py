@@ -6,7 +6,16 @@ from pathlib import Path
 
 import numpy as np
 
-from formulation.results import dynamic_result_dict, history_entry, result_dict, write_csv, write_json, write_time_series, write_vtu
+from formulation.results import (
+    dynamic_result_dict,
+    history_entry,
+    static_result_dict,
+    step_entry,
+    write_csv,
+    write_json,
+    write_time_series,
+    write_vtu,
+)
 from verification.direct.dynamic import DynamicError, Loads, solve_dynamic
 from verification.direct.model import build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
@@ -19,24 +28,9 @@ def result_of(scene, res):
     steps = []
     for (lam, u), its in zip(res.states, res.iterations, strict=True):
         q, _ = system.split(u)
-        steps.append({
-            "load_factor": lam,
-            "newton_iterations": its,
-            "points": [{"name": p.name, "at": list(p.at), "displacement": point_displacement(model, q, p.at).tolist()}
-                       for p in scene.outputs],
-        })
+        steps.append(step_entry(lam, its, scene, [point_displacement(model, q, p.at) for p in scene.outputs]))
     phi = system.split(res.u)[1] if res.states else np.zeros(model.num_phi)
-    solver = {
-        "converged": res.converged,
-        "load_steps": len(res.states),
-        "cutbacks": res.cutbacks,
-        "newton_iterations": res.iterations,
-        "final_residual": res.final_residual if np.isfinite(res.final_residual) else None,
-        "message": res.message,
-    }
-    extra = {"mesh": {"elements": model.mesh.num_elements, "nodes": model.mesh.num_nodes},
-             "unknowns": {"coordinates": system.nf, "voltages": model.num_phi}}
-    return result_dict(scene, "direct", model.form, steps, sensor_voltages(model, phi), solver, dict(res.timing), extra)
+    return static_result_dict(scene, "direct", model, system.nf, steps, sensor_voltages(model, phi), res, dict(res.timing))
 
 
 def write_fields(path, res):

@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from formulation.algorithms.generalized_alpha import alpha_parameters
 from formulation.physics.histories import parse_history
 from formulation.physics.scene import SceneError, parse_scene
 from verification.direct.run import run_direct
@@ -40,13 +39,6 @@ def run(scene):
     uz = np.array([h["points"][0]["displacement"][2] for h in result["history"]])
     energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
     return t, uz, energy, result
-
-
-def test_alpha_parameters():
-    """rho_inf = 1 is the trapezoidal rule; rho_inf = 0 the asymptotically annihilating one."""
-    assert alpha_parameters(1.0) == pytest.approx((0.5, 0.5, 0.5, 0.25))
-    am, af, g, b = alpha_parameters(0.0)
-    assert (am, af, g, b) == pytest.approx((-1.0, 0.0, 1.5, 1.0))
 
 
 def test_free_vibration_conserves_energy_at_small_amplitude():

@@ -123,6 +123,12 @@ class DynamicRun:
     timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
 
 
+def _dot(backend, x, y):
+    """x . y over the ranks (inf or nan when it overflows: a diverging Newton step, handled by the caller)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return backend.sum(float(x @ y))
+
+
 @contextmanager
 def _timed(timing, key):
     t0 = time.perf_counter()
@@ -201,7 +207,7 @@ class ModifiedNewton:
                     return None
                 self.factored_h = h
             du = be.solve(-R)
-        if du is None or not math.isfinite(be.sum(float(du @ du))):
+        if du is None or not math.isfinite(_dot(be, du, du)):
             return None
         return du
 
@@ -220,13 +226,13 @@ class ModifiedNewton:
                 self.factored_h = None  # modified Newton is slow here: refresh the tangent
             fresh = self.factored_h is None
             R = self.effective_residual(u_new, t, h, state, tangent=fresh)
-            rnorm = math.sqrt(be.sum(float(R @ R)))
+            rnorm = math.sqrt(_dot(be, R, R))
             if not math.isfinite(rnorm):
                 break
             du = self.update(R, h, fresh)
             if du is None:
                 break
-            energy = abs(be.sum(float(du @ R)))
+            energy = abs(_dot(be, du, R))
             rmax = be.max(float(np.abs(R).max(initial=0.0)))
             floor = functools.partial(roundoff_floor, be.abs_tangent_times, u_new, be.q_mask, be.max)
             u_new = u_new + du
@@ -239,7 +245,7 @@ class ModifiedNewton:
 def _q_norm(backend, x):
     """sqrt(sum of x_i^2 over the coordinates), over the ranks."""
     xq = x[backend.q_mask]
-    return math.sqrt(backend.sum(float(xq @ xq)))
+    return math.sqrt(_dot(backend, xq, xq))
 
 
 def local_error(backend, p, h, a_new, a_old):

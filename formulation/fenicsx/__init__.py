@@ -2,8 +2,8 @@
 
 mesh.py     dolfinx mesh from a structured plate mesh, with the cell-orientation check
 problem.py  compiled forms (formulation.fenicsx.ufl_plate), per-element data, the DOF map P, assembly
-solve.py    PETSc SNES Newton with load stepping, cut-back and regrowth (as verification.direct.static)
-dynamic.py  generalized alpha with modified Newton, step for step as verification.direct.dynamic
+static.py   PETSc SNES Newton inside the shared load stepping and stop test (formulation.algorithms)
+dynamic.py  the FEniCSx side (PETSc) of the shared generalized-alpha loop (formulation.algorithms)
 run.py      run_fenicsx: scene -> result dict (same shape as the direct back end) and field files
 """
 

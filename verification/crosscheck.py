@@ -12,21 +12,24 @@ import numpy as np
 
 
 def direct_index(problem, model):
-    """(index, free): the direct full-numbering index of every FEniCSx unknown, and the mask of the
-    FEniCSx unknowns that are not supported.  ``problem`` a serial PlateProblem, ``model`` the direct Model."""
-    nv = problem.layout.n_vertices
-    coords = problem.V9.tabulate_dof_coordinates()[:nv, :2]
-    node_of = {tuple(np.round(x, 12)): k for k, x in enumerate(model.mesh.nodes)}
-    node = np.array([node_of[tuple(np.round(x, 12))] for x in coords], dtype=np.int64)
-    index = np.zeros(problem.n_local, dtype=np.int64)
-    index[: 9 * nv] = (9 * node[:, None] + np.arange(9)).ravel()
+    """(index, free) over this rank's owned FEniCSx unknowns: the direct full-numbering index of each, and
+    the mask of those that are not supported.  ``model`` the direct Model of the same scene (every rank)."""
+    lay = problem.layout
+    nv = lay.n_vertices
+    index = np.full(problem.n_local, -1, dtype=np.int64)
+    index[: 9 * nv] = (9 * node_index(model, problem.V9.tabulate_dof_coordinates()[:nv, :2])[:, None] + np.arange(9)).ravel()
     su = problem.electrodes.slot_unknown
     for c, e in enumerate(problem.mesh.cell_ids):
         for j in range(su.shape[1]):
-            if su[c, j] >= 0:
-                index[su[c, j]] = model.num_q + model.sensor_dof[e, j]
+            if lay.offset <= su[c, j] < lay.offset + lay.n_local:
+                index[su[c, j] - lay.offset] = model.num_q + model.sensor_dof[e, j]
+    for name, g in lay.patch_unknown.items():  # patch electrodes: rank 0's, wherever their cells are
+        if lay.offset <= g < lay.offset + lay.n_local:
+            k = next(k for k, el in enumerate(model.electrodes) if el.layer == name and not el.per_element)
+            index[g - lay.offset] = model.num_q + k
+    assert np.all(index >= 0)
     free = np.ones(problem.n_local, dtype=bool)
-    free[problem.fixed] = False
+    free[problem.fixed - lay.offset] = False
     return index, free
 
 

@@ -105,6 +105,7 @@ class Layout:
         n_element = el.n_local - (len(el.patch_layers) if comm.rank == 0 else 0)
         patch_start = comm.bcast(start + n_element, root=0)
         patch_index = {name: patch_start + k for k, name in enumerate(el.patch_layers)}
+        self.patch_unknown = patch_index  # patch-electrode layer -> its global unknown (owned by rank 0)
         k = start
         for c, names in enumerate(el.layer_of_slot):
             for j, name in enumerate(names):

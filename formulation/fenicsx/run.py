@@ -15,7 +15,7 @@ from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, solve_static
 from formulation.physics.scene import SceneError
-from formulation.results import history_table, result_dict, write_csv, write_json
+from formulation.results import history_table, static_result_dict, step_entry, write_csv, write_json
 
 
 def parse_petsc_options(text):
@@ -44,23 +44,9 @@ def _is_number(tok):
 def result_of(scene, res, timing):
     """The result dict of a (possibly partial) static solve, in the common shape (formulation.results)."""
     problem = res.problem
-    steps = [{"load_factor": lam, "newton_iterations": its,
-              "points": [{"name": p.name, "at": list(p.at), "displacement": disp[k].tolist()}
-                         for k, p in enumerate(scene.outputs)]}
-             for lam, its, disp in res.states]
-    solver = {
-        "converged": res.converged,
-        "load_steps": len(res.states),
-        "cutbacks": res.cutbacks,
-        "newton_iterations": [its for _, its, _ in res.states],
-        "final_residual": float(res.final_residual) if res.states else None,
-        "message": res.message,
-    }
-    extra = {"mesh": {"elements": problem.mesh.num_elements, "nodes": problem.mesh.num_nodes},
-             "unknowns": {"coordinates": problem.nf, "voltages": problem.num_phi},
-             "mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank},
-             "dolfinx": fc.dolfinx.__version__}
-    return result_dict(scene, "fenicsx", problem.form, steps, problem.sensor_voltages(res.u), solver, timing, extra)
+    steps = [step_entry(lam, its, scene, disp) for lam, its, disp in res.states]
+    extra = {"mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
+    return static_result_dict(scene, "fenicsx", problem, problem.nf, steps, problem.sensor_voltages(res.u), res, timing, extra)
 
 
 def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):

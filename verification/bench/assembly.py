@@ -39,7 +39,7 @@ def measure(E, repeat, lam=1.0):
     from formulation.physics.scene import load_scene
     from verification.crosscheck import direct_index
     from verification.direct.model import System, build_model
-    from verification.direct.static import roundoff_floor
+    from verification.direct.static import tangent_floor
 
     nx, ny = GRIDS[E]
     scene = load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}})
@@ -83,9 +83,9 @@ def measure(E, repeat, lam=1.0):
     Kd = Kd.tocsr()[k][:, k]
     dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
     del PETSc
-    # the round-off floor of a residual in absolute coordinates (static.roundoff_floor); it grows
+    # the round-off floor of a residual in absolute coordinates (formulation.algorithms.newton); it grows
     # under refinement, so relative differences grow with it
-    floor = roundoff_floor(Kd, u[k][: int(np.sum(k < model.num_q))])
+    floor = tangent_floor(Kd, u[k], k < model.num_q)
     return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
             "direct": {"residual": t_dr, "residual_tangent": t_drk},
             "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,

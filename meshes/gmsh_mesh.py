@@ -295,6 +295,41 @@ def _snap(values, lines, tol):
     return out
 
 
+def _read_groups(gmsh, num_cells, cell_of, ids, tag_to_id):
+    """(cover per cell, edge node pairs, point nodes, groups) from the model's physical groups."""
+    cover = [[] for _ in range(num_cells)]
+    edges, points, groups = {}, {}, {}
+    plate_cells = None
+    for dim, ptag in gmsh.model.getPhysicalGroups():
+        name = gmsh.model.getPhysicalName(dim, ptag) or f"{dim}:{ptag}"
+        groups[name] = (dim, ptag)
+        ents = gmsh.model.getEntitiesForPhysicalGroup(dim, ptag)
+        if dim == 2:
+            members = set()
+            for s in ents:
+                _, et, _ = gmsh.model.mesh.getElements(2, s)
+                members.update(cell_of[int(t)] for t in np.concatenate([np.asarray(a) for a in et]) if int(t) in cell_of)
+            if name == PLATE:
+                plate_cells = members
+            else:
+                for e in members:
+                    cover[e].append(name)
+        elif dim == 1:
+            pairs = []
+            for cu in ents:
+                typ, _, en = gmsh.model.mesh.getElements(1, cu)
+                pairs += [np.asarray(a, dtype=np.int64).reshape(-1, 2) for a in en]
+            edges[name] = ids(np.concatenate(pairs)) if pairs else np.zeros((0, 2), dtype=np.int64)
+        elif dim == 0:
+            nt = [t for v in ents for t in gmsh.model.mesh.getNodes(0, v)[0]]
+            if len(nt) != 1 or int(nt[0]) not in tag_to_id:
+                raise SceneError(f"mesh: physical point {name!r} is not one node of the plate mesh")
+            points[name] = tag_to_id[int(nt[0])]
+    if plate_cells is not None and len(plate_cells) != num_cells:
+        raise SceneError(f"mesh: the {PLATE!r} physical group has {len(plate_cells)} of the {num_cells} cells")
+    return cover, edges, points, groups
+
+
 def mesh_from_gmsh_model(gmsh, lines=None):
     """The current gmsh model's quadrangles as a :class:`Mesh`, cover and edges from its physical groups.
 
@@ -348,36 +383,7 @@ def mesh_from_gmsh_model(gmsh, lines=None):
     cells, etags, lo, hi = cells[corder], etags[corder], lo[corder], hi[corder]
     cell_of = {int(t): e for e, t in enumerate(etags)}
 
-    cover = [[] for _ in range(len(cells))]
-    edges, points, groups = {}, {}, {}
-    plate_cells = None
-    for dim, ptag in gmsh.model.getPhysicalGroups():
-        name = gmsh.model.getPhysicalName(dim, ptag) or f"{dim}:{ptag}"
-        groups[name] = (dim, ptag)
-        ents = gmsh.model.getEntitiesForPhysicalGroup(dim, ptag)
-        if dim == 2:
-            members = set()
-            for s in ents:
-                _, et, _ = gmsh.model.mesh.getElements(2, s)
-                members.update(cell_of[int(t)] for t in np.concatenate([np.asarray(a) for a in et]) if int(t) in cell_of)
-            if name == PLATE:
-                plate_cells = members
-            else:
-                for e in members:
-                    cover[e].append(name)
-        elif dim == 1:
-            pairs = []
-            for cu in ents:
-                typ, _, en = gmsh.model.mesh.getElements(1, cu)
-                pairs += [np.asarray(a, dtype=np.int64).reshape(-1, 2) for a in en]
-            edges[name] = ids(np.concatenate(pairs)) if pairs else np.zeros((0, 2), dtype=np.int64)
-        elif dim == 0:
-            nt = [t for v in ents for t in gmsh.model.mesh.getNodes(0, v)[0]]
-            if len(nt) != 1 or int(nt[0]) not in tag_to_id:
-                raise SceneError(f"mesh: physical point {name!r} is not one node of the plate mesh")
-            points[name] = tag_to_id[int(nt[0])]
-    if plate_cells is not None and len(plate_cells) != len(cells):
-        raise SceneError(f"mesh: the {PLATE!r} physical group has {len(plate_cells)} of the {len(cells)} cells")
+    cover, edges, points, groups = _read_groups(gmsh, len(cells), cell_of, ids, tag_to_id)
 
     mesh = Mesh(nodes, cells, lo.copy(), hi[:, 0] - lo[:, 0], hi[:, 1] - lo[:, 1],
                 cell_patches=tuple(tuple(c) for c in cover), edges=edges or None, points=points, node_tags=node_tags,

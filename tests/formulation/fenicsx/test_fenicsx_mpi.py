@@ -75,3 +75,27 @@ def test_two_ranks_on_a_graded_gmsh_mesh_with_a_patch_electrode(tmp_path):
         assert par["sensor_voltages"][layer]["elements"] == sv["elements"]
         a, b = np.array(sv["voltages"]), np.array(par["sensor_voltages"][layer]["voltages"])
         assert np.abs(b - a).max() <= 1e-8 * np.abs(a).max(), layer
+
+
+def test_each_rank_holds_only_its_part_of_the_mesh_and_cell_data():
+    """On 2 ranks every per-cell array has the rank's owned cells only, the rank's dolfinx mesh only its own
+    cells and the vertices they touch: the shares add up to the whole mesh, none is the whole mesh."""
+    code = ("import json; from mpi4py import MPI; from formulation.physics.scene import load_scene; "
+            "from formulation.fenicsx.problem import PlateProblem; "
+            f"p = PlateProblem(load_scene({SCENE!r}, {{'mesh': {{'nx': 12, 'ny': 8}}}})); "
+            "t = p.dmesh.topology; "
+            "sizes = {'cells': t.index_map(2).size_local + t.index_map(2).num_ghosts, 'vertices': t.index_map(0).size_local + "
+            "t.index_map(0).num_ghosts, 'owned': p.mesh.num_owned, 'cover': len(p.mesh.cover), 'rho': p.rho_A.size, "
+            "'act': [a[0].shape[0] for a in p.actuator_groups.values()], 'slots': p.electrodes.slot_unknown.shape[0], "
+            "'ids': p.mesh.cell_ids.size, 'A': p.data.A.x.array.size // 9}; "
+            "out = MPI.COMM_WORLD.gather(sizes); MPI.COMM_WORLD.rank or print('SIZES=' + json.dumps(out))")
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run(mpirun_command(2) + [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    ranks = json.loads(next(ln for ln in proc.stdout.splitlines() if ln.startswith("SIZES="))[6:])
+    assert sum(r["owned"] for r in ranks) == 96
+    for r in ranks:
+        assert 0 < r["owned"] < 96 and r["cells"] == r["owned"]  # ghost-free: no cell of the other rank
+        assert r["vertices"] < 13 * 9
+        assert r["cover"] == r["rho"] == r["slots"] == r["ids"] == r["A"] == r["owned"]
+        assert all(n == r["owned"] for n in r["act"])

@@ -190,7 +190,7 @@ def main(argv=None):
     print("fitted exponent of solve time vs elements: " + ", ".join(f"{b} {p:.2f}" for b, p in exps.items()))
     print("  per Newton iteration: " + ", ".join(f"{b} {p:.2f}" for b, p in exps_it.items()))
     print("(wall: the whole worker run; solve: load stepping + Newton; set-up: FEniCSx model + mesh + spaces + forms "
-          "+ DOF map; model: building the direct model's element data alone, which every FEniCSx rank does for the whole mesh)")
+          "+ DOF map, each rank its own cells only; model: the direct back end's element data alone)")
     write_json(args.json, {"benchmark": "static_solve", "rows": rows, "exponent": exps, "exponent_per_iteration": exps_it})
     return rows
 

@@ -50,8 +50,8 @@ def main(argv=None):
         rows.append({"form": form, "fenicsx": uf, "direct": ud, "rel_diff": diff, "wall": [tf, td], "newton": [itf, itd]})
         print(f"{form:>10} | {uf:12.6f} {tf:6.2f} | {ud:12.6f} {td:6.2f} | {diff:10.1e} | {100 * (uf - ABAQUS_TIP) / ABAQUS_TIP:+8.2f}% | "
               f"{itf} / {itd}", flush=True)
-    print(f"cross-check: {'PASS' if ok else 'FAIL'} (the two back ends within {AGREE:g}); the linear form is the paper's "
-          "linearised curvature (24% stiffer reading, see verification/paper/case1.py)")
+    print(f"cross-check: {'PASS' if ok else 'FAIL'} (the two back ends within {AGREE:g}); the linear form deflects "
+          "24% more, as the paper says (verification/paper/case1.py)")
     if args.out:
         write_json(Path(args.out) / "demo.json", {"case": "case1", "elements": args.elements, "rows": rows, "agree": ok})
     return 0 if ok else 1

@@ -2,7 +2,7 @@
 
 Declared in a scene as ``[histories.NAME]`` tables and referred to by ``history = "NAME"``:
 
-    kind = "constant"                  f = 1                               (the default history)
+    kind = "constant"                  f = 1              (the default history, and the default kind)
     kind = "step",     t0 = 0.0        f = 0 for t < t0, 1 for t >= t0
     kind = "ramp",     t_ramp = 0.1    f = min(t / t_ramp, 1)
     kind = "harmonic", frequency = 5.0, amplitude = 1.0, phase = 0.0, offset = 0.0
@@ -17,6 +17,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from formulation.physics.numbers import as_number
 
 PARAMS = {
     "constant": {},
@@ -56,9 +58,9 @@ CONSTANT = History("constant")
 
 def parse_history(name, table, error):
     """A History from its scene table; ``error(key, message)`` raises the scene's error type."""
-    kind = table.get("kind")
-    if kind not in PARAMS:
-        error("kind", f"must be one of {', '.join(map(repr, PARAMS))}, got {kind!r}")
+    kind = table.get("kind", "constant")
+    if not isinstance(kind, str) or kind not in PARAMS:
+        error("kind", f"must be one of {', '.join(map(repr, PARAMS))}, got {kind!r:.60}")
     allowed = PARAMS[kind]
     for key in table:
         if key != "kind" and key not in allowed:
@@ -69,13 +71,11 @@ def parse_history(name, table, error):
         if val is None:
             error(key, "missing")
         if key in ("t", "value"):
-            if not isinstance(val, list) or len(val) < 2 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in val):
+            if not isinstance(val, list) or len(val) < 2:
                 error(key, "must be a list of at least 2 numbers")
-            val = tuple(float(v) for v in val)
+            val = tuple(_entry(v, key, k, error) for k, v in enumerate(val))
         else:
-            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                error(key, f"must be a finite number, got {val!r}")
-            val = float(val)
+            val = _entry(val, key, None, error)
         params[key] = val
     if kind == "ramp" and params["t_ramp"] <= 0:
         error("t_ramp", "must be > 0")
@@ -87,3 +87,10 @@ def parse_history(name, table, error):
         if np.any(np.diff(params["t"]) <= 0):
             error("t", "must be strictly increasing")
     return History(name, kind, tuple(sorted(params.items())))
+
+
+def _entry(val, key, k, error):
+    num, problem = as_number(val)
+    if problem:
+        error(key if k is None else f"{key}[{k}]", problem)
+    return num

@@ -8,12 +8,15 @@ solver back end; :mod:`meshes` checks what depends on the mesh (patches on eleme
 from __future__ import annotations
 
 import math
+import os
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from formulation.physics.histories import CONSTANT, parse_history
 from formulation.physics.laminate import make_section, place_layers
+from formulation.physics.numbers import as_number, short_repr
 
 CURVATURE_FORMS = ("exact", "simplified", "linear")
 EDGES = ("x=0", "x=L", "y=0", "y=W")
@@ -208,30 +211,46 @@ def _number(table, key, where, *, positive=False, default=None, required=True):
         if required and default is None:
             raise SceneError(f"{_join(where, key)}: missing")
         return default
-    val = table[key]
-    if isinstance(val, bool) or not isinstance(val, (int, float)):
-        raise SceneError(f"{_join(where, key)}: must be a number, got {val!r}")
-    val = float(val)
-    if not math.isfinite(val):
-        raise SceneError(f"{_join(where, key)}: must be finite, got {val}")
+    val, problem = as_number(table[key])
+    if problem:
+        raise SceneError(f"{_join(where, key)}: {problem}")
     if positive and val <= 0:
         raise SceneError(f"{_join(where, key)}: must be > 0, got {val:g}")
     return val
 
 
-def _integer(table, key, where, default, minimum=1):
+def _integer(table, key, where, default, minimum=1, maximum=None):
     val = table.get(key, default)
     if isinstance(val, bool) or not isinstance(val, int):
-        raise SceneError(f"{_join(where, key)}: must be an integer, got {val!r}")
+        raise SceneError(f"{_join(where, key)}: must be an integer, got {short_repr(val)}")
     if val < minimum:
-        raise SceneError(f"{_join(where, key)}: must be >= {minimum}, got {val}")
+        raise SceneError(f"{_join(where, key)}: must be >= {minimum}, got {short_repr(val)}")
+    if maximum is not None and val > maximum:
+        raise SceneError(f"{_join(where, key)}: must be <= {maximum}, got {short_repr(val)}")
     return val
 
 
 def _choice(table, key, where, choices, default):
     val = table.get(key, default)
-    if val not in choices:
-        raise SceneError(f"{_join(where, key)}: must be one of {', '.join(map(repr, choices))}, got {val!r}")
+    if not isinstance(val, str) or val not in choices:
+        raise SceneError(f"{_join(where, key)}: must be one of {', '.join(map(repr, choices))}, got {short_repr(val)}")
+    return val
+
+
+def _name(table, key, where, default=None, what="a name"):
+    """A non-empty string (a material, history or point name)."""
+    val = table.get(key, default)
+    if not isinstance(val, str) or not val:
+        raise SceneError(f"{_join(where, key)}: must be {what} (a non-empty string), got {short_repr(val)}")
+    return val
+
+
+def _array_of_tables(table, key, where):
+    """The list of tables under ``key`` ([[where.key]]); a single table or any other value is refused."""
+    val = table.get(key, [])
+    if not isinstance(val, list) or not all(isinstance(t, dict) for t in val):
+        got = "a single table" if isinstance(val, dict) else short_repr(val)
+        raise SceneError(f"{_join(where, key)}: must be an array of tables ([[{_join(where, key)}]]), got {got}")
     return val
 
 
@@ -239,11 +258,15 @@ def _vector(table, key, where, n):
     val = table.get(key)
     if val is None:
         raise SceneError(f"{_join(where, key)}: missing")
-    if not isinstance(val, list) or len(val) != n or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in val):
-        raise SceneError(f"{_join(where, key)}: must be a list of {n} numbers, got {val!r}")
-    if not all(math.isfinite(v) for v in val):
-        raise SceneError(f"{_join(where, key)}: must be finite, got {val!r}")
-    return tuple(float(v) for v in val)
+    if not isinstance(val, list) or len(val) != n:
+        raise SceneError(f"{_join(where, key)}: must be a list of {n} numbers, got {short_repr(val)}")
+    out = []
+    for k, v in enumerate(val):
+        num, problem = as_number(v)
+        if problem:
+            raise SceneError(f"{_join(where, key)}[{k}]: {problem}")
+        out.append(num)
+    return tuple(out)
 
 
 def _interval(table, key, where, lo, hi):
@@ -285,13 +308,14 @@ def _material(name, tab):
 def _layer(tab, where, materials, allow_roles=True):
     keys = ("material", "thickness", "role", "voltage", "electrode", "history") if allow_roles else ("material", "thickness")
     _check_keys(tab, keys, where, required=("material", "thickness"))
-    mat = tab["material"]
+    mat = _name(tab, "material", where, what="a material name")
     if mat not in materials:
         raise SceneError(f"{where}.material: unknown material {mat!r} (defined: {', '.join(materials) or 'none'})")
     h = _number(tab, "thickness", where, positive=True)
     role = _choice(tab, "role", where, ROLES, "passive")
     if role != "passive" and not materials[mat].is_piezo:
-        raise SceneError(f"{where}.role: a {role} needs a piezo material, but materials.{mat} has no e31 and permittivity")
+        article = "an" if role[0] in "aeiou" else "a"
+        raise SceneError(f"{where}.role: {article} {role} needs a piezo material, but materials.{mat} has no e31 and permittivity")
     if "voltage" in tab and role != "actuator":
         raise SceneError(f"{where}.voltage: only an actuator takes a voltage (role is {role!r})")
     if "electrode" in tab and role != "sensor":
@@ -302,9 +326,7 @@ def _layer(tab, where, materials, allow_roles=True):
     electrode = _choice(tab, "electrode", where, ELECTRODES, "element")
     if "history" in tab and role != "actuator":
         raise SceneError(f"{where}.history: only an actuator voltage has a time history (role is {role!r})")
-    history = tab.get("history", "constant")
-    if not isinstance(history, str):
-        raise SceneError(f"{where}.history: must be the name of a [histories] table, got {history!r}")
+    history = _name(tab, "history", where, "constant", what="the name of a [histories] table")
     return Layer(mat, h, role, volt, electrode, history)
 
 
@@ -312,7 +334,7 @@ def _side(tab, key, where, materials):
     val = tab.get(key, [])
     items = [val] if isinstance(val, dict) else val
     if not isinstance(items, list):
-        raise SceneError(f"{where}.{key}: must be a layer table or a list of them")
+        raise SceneError(f"{where}.{key}: must be a layer table or a list of them, got {short_repr(val)}")
     return tuple(_layer(it, f"{where}.{key}" + (f"[{i}]" if len(items) > 1 else ""), materials) for i, it in enumerate(items))
 
 
@@ -351,7 +373,9 @@ def _top_level(data):
     """The top-level tables (the required ones present) and the title."""
     _check_keys(data, TOP_LEVEL, "", required=("title", "plate", "materials", "laminate", "mesh"))
     if not isinstance(data["title"], str):
-        raise SceneError("title: must be a string")
+        raise SceneError(f"title: must be a string, got {short_repr(data['title'])}")
+    if len(data["title"]) > 1000 or "\n" in data["title"]:
+        raise SceneError("title: must be one line of at most 1000 characters")
 
 
 def _plate(tab):
@@ -377,15 +401,16 @@ def _patches(raw, materials, L, W):
     """[[patches]]: the list of Patch, names unique, on the plate, not conflicting where they overlap."""
     if not isinstance(raw, list):
         raise SceneError("patches: must be an array of tables ([[patches]])")
-    patches = []
+    patches, names = [], set()
     for i, tab in enumerate(raw):
         where = f"patches[{i}]"
         _check_keys(tab, ("name", "x", "y", "top", "bottom"), where, required=("name", "x", "y"))
         name = tab["name"]
         if not isinstance(name, str) or not name or "/" in name:
-            raise SceneError(f"{where}.name: must be a non-empty string without '/', got {name!r}")
-        if any(p.name == name for p in patches):
+            raise SceneError(f"{where}.name: must be a non-empty string without '/', got {short_repr(name)}")
+        if name in names:
             raise SceneError(f"{where}.name: {name!r} is used by another patch")
+        names.add(name)
         top = _side(tab, "top", where, materials)
         bottom = _side(tab, "bottom", where, materials)
         if not top and not bottom:
@@ -401,8 +426,8 @@ def _boundary(tab):
     supports = {}
     for kind in ("clamped", "pinned"):
         edges = tab.get(kind, [])
-        if not isinstance(edges, list) or any(e not in EDGES for e in edges):
-            raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {edges!r}")
+        if not isinstance(edges, list) or any(not isinstance(e, str) or e not in EDGES for e in edges):
+            raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {short_repr(edges)}")
         supports[kind] = tuple(edges)
     return supports
 
@@ -413,7 +438,10 @@ def _histories(raw):
         raise SceneError("histories: must be a table of [histories.NAME] tables")
     histories = {}
     for name, tab in raw.items():
-        _check_keys(tab, tuple(tab), f"histories.{name}")
+        if not isinstance(tab, dict):
+            raise SceneError(f"histories.{name}: must be a table ([histories.{name}]), got {short_repr(tab)}")
+        if name == "constant":
+            raise SceneError("histories.constant: the name is taken by the built-in constant history")
 
         def error(key, msg, name=name):
             raise SceneError(f"histories.{name}.{key}: {msg}")
@@ -425,12 +453,18 @@ def _loads(tab, L, W):
     """[[loads.point]]: the list of PointLoad (on the plate)."""
     _check_keys(tab, ("point",), "loads")
     point_loads = []
-    for i, ld in enumerate(tab.get("point", [])):
+    for i, ld in enumerate(_array_of_tables(tab, "point", "loads")):
         where = f"loads.point[{i}]"
         _check_keys(ld, ("at", "force", "history"), where, required=("at", "force"))
-        history = ld.get("history", "constant")
+        history = _name(ld, "history", where, "constant", what="the name of a [histories] table")
         point_loads.append(PointLoad(_point_on_plate(ld, "at", where, L, W), _vector(ld, "force", where, 3), history))
     return point_loads
+
+
+#: bounds of the [analysis] integers (far above any use; a run within them ends in reasonable time)
+MAX_LOAD_STEPS, MAX_QUADRATURE, MAX_ITERATIONS, MAX_CUTBACKS = 100_000, 10, 1000, 40
+#: the most time steps a dynamic analysis may ask for (end_time / time_step)
+MAX_TIME_STEPS = 1_000_000
 
 
 def _analysis(an):
@@ -439,12 +473,12 @@ def _analysis(an):
     return Analysis(
         kind=_choice(an, "kind", "analysis", ("static", "dynamic"), "static"),
         curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
-        load_steps=_integer(an, "load_steps", "analysis", 10),
-        quadrature=_integer(an, "quadrature", "analysis", 5),
+        load_steps=_integer(an, "load_steps", "analysis", 10, maximum=MAX_LOAD_STEPS),
+        quadrature=_integer(an, "quadrature", "analysis", 5, maximum=MAX_QUADRATURE),
         field_convention=_choice(an, "field_convention", "analysis", FIELD_CONVENTIONS, "E3=-V/h"),
-        max_iterations=_integer(an, "max_iterations", "analysis", 25),
+        max_iterations=_integer(an, "max_iterations", "analysis", 25, maximum=MAX_ITERATIONS),
         tolerance=_number(an, "tolerance", "analysis", positive=True, default=1e-16),
-        max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0),
+        max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0, maximum=MAX_CUTBACKS),
         linear_solver=_choice(an, "linear_solver", "analysis", ("direct", "iterative"), "direct"),
         **_dynamic_settings(an),
     )
@@ -453,11 +487,15 @@ def _analysis(an):
 def _outputs(tab, L, W):
     """[[outputs.points]]: the list of OutputPoint (on the plate)."""
     _check_keys(tab, ("points",), "outputs")
-    outputs = []
-    for i, pt in enumerate(tab.get("points", [])):
+    outputs, names = [], set()
+    for i, pt in enumerate(_array_of_tables(tab, "points", "outputs")):
         where = f"outputs.points[{i}]"
         _check_keys(pt, ("name", "at"), where, required=("name", "at"))
-        outputs.append(OutputPoint(str(pt["name"]), _point_on_plate(pt, "at", where, L, W)))
+        name = _name(pt, "name", where, what="a point name")
+        if name in names:
+            raise SceneError(f"{where}.name: {name!r} is used by another output point (names must be unique)")
+        names.add(name)
+        outputs.append(OutputPoint(name, _point_on_plate(pt, "at", where, L, W)))
     return outputs
 
 
@@ -494,7 +532,7 @@ def _dynamic_settings(an):
     }
     adaptive = an.get("adaptive", False)
     if not isinstance(adaptive, bool):
-        raise SceneError(f"analysis.adaptive: must be true or false, got {adaptive!r}")
+        raise SceneError(f"analysis.adaptive: must be true or false, got {short_repr(adaptive)}")
     out["adaptive"] = adaptive
     if not 0.0 <= out["rho_inf"] <= 1.0:
         raise SceneError(f"analysis.rho_inf: must lie in [0, 1], got {out['rho_inf']:g}")
@@ -503,6 +541,12 @@ def _dynamic_settings(an):
             raise SceneError(f"analysis.{key}: must be >= 0, got {out[key]:g}")
     if out["time_step"] > out["end_time"]:
         raise SceneError(f"analysis.time_step: {out['time_step']:g} s is longer than end_time {out['end_time']:g} s")
+    if out["end_time"] > MAX_TIME_STEPS * out["time_step"]:
+        raise SceneError(f"analysis.time_step: end_time / time_step = {out['end_time'] / out['time_step']:.3g} steps, "
+                         f"more than {MAX_TIME_STEPS}")
+    if out["min_time_step"] and out["end_time"] > 100 * MAX_TIME_STEPS * out["min_time_step"]:
+        raise SceneError(f"analysis.min_time_step: allows end_time / min_time_step = "
+                         f"{out['end_time'] / out['min_time_step']:.3g} steps, more than {100 * MAX_TIME_STEPS}")
     return out
 
 
@@ -527,6 +571,8 @@ def _check_histories(analysis, patches, point_loads, histories, materials, base)
 
 
 MESHERS = ("structured", "gmsh")
+#: the most elements along one side of a mesh (the memory estimate, meshes.estimate, bounds their product)
+MAX_DIVISIONS = 10**9
 GMSH_ONLY = ("size", "grading", "snap_points", "sliver_fraction")
 
 
@@ -541,7 +587,7 @@ def _mesh_spec(tab):
         for key in ("nx", "ny"):
             if key not in tab:
                 raise SceneError(f"mesh.{key}: missing (the structured mesher needs nx and ny)")
-        return MeshSpec(_integer(tab, "nx", "mesh", 1), _integer(tab, "ny", "mesh", 1), mesher)
+        return MeshSpec(_integer(tab, "nx", "mesh", 1, maximum=MAX_DIVISIONS), _integer(tab, "ny", "mesh", 1, maximum=MAX_DIVISIONS), mesher)
     if "size" in tab and ("nx" in tab or "ny" in tab):
         raise SceneError("mesh.size: give either size or nx and ny, not both")
     if "size" not in tab and not ("nx" in tab or "ny" in tab):
@@ -553,7 +599,7 @@ def _mesh_spec(tab):
         for key in ("nx", "ny"):
             if key not in tab:
                 raise SceneError(f"mesh.{key}: missing (give nx and ny, or size)")
-        nx, ny = _integer(tab, "nx", "mesh", 1), _integer(tab, "ny", "mesh", 1)
+        nx, ny = _integer(tab, "nx", "mesh", 1, maximum=MAX_DIVISIONS), _integer(tab, "ny", "mesh", 1, maximum=MAX_DIVISIONS)
     grading = (1.0, 1.0)
     if "grading" in tab:
         grading = _vector(tab, "grading", "mesh", 2)
@@ -561,7 +607,7 @@ def _mesh_spec(tab):
             raise SceneError(f"mesh.grading: each ratio must lie in [0.01, 100], got {list(grading)}")
     snap = tab.get("snap_points", True)
     if not isinstance(snap, bool):
-        raise SceneError(f"mesh.snap_points: must be true or false, got {snap!r}")
+        raise SceneError(f"mesh.snap_points: must be true or false, got {short_repr(snap)}")
     sliver = _number(tab, "sliver_fraction", "mesh", default=0.1)
     if not 0.0 < sliver < 1.0:
         raise SceneError(f"mesh.sliver_fraction: must lie in (0, 1), got {sliver:g}")
@@ -569,30 +615,119 @@ def _mesh_spec(tab):
 
 
 def _check_overlaps(patches):
-    """Overlapping patches may not both put layers on the same side (conflicting stacks)."""
-    for i, p in enumerate(patches):
-        for q in patches[i + 1:]:
-            ox = min(p.x[1], q.x[1]) - max(p.x[0], q.x[0])
-            oy = min(p.y[1], q.y[1]) - max(p.y[0], q.y[0])
-            if ox > 0 and oy > 0:
-                for side in ("top", "bottom"):
-                    if getattr(p, side) and getattr(q, side):
-                        raise SceneError(
-                            f"patches: {p.name!r} and {q.name!r} overlap and both put layers on the {side}; "
-                            "split them so that each region has one stack"
-                        )
+    """Overlapping patches may not both put layers on the same side (conflicting stacks); O(n log n)."""
+    for side in ("top", "bottom"):
+        idx = [i for i, p in enumerate(patches) if getattr(p, side)]
+        pair = first_overlap([patches[i].x + patches[i].y for i in idx])
+        if pair is not None:
+            p, q = (patches[idx[k]] for k in sorted(pair))
+            raise SceneError(f"patches: {p.name!r} and {q.name!r} overlap and both put layers on the {side}; "
+                             "split them so that each region has one stack")
+
+
+class _Fenwick:
+    """Counts over ranks 0..n-1: add, the count below a rank, the rank of the k-th counted one."""
+
+    def __init__(self, n):
+        self.n, self.tree = n, [0] * (n + 1)
+        self.top = 1 << (n.bit_length() - 1) if n else 0
+
+    def add(self, r, d):
+        r += 1
+        while r <= self.n:
+            self.tree[r] += d
+            r += r & -r
+
+    def below(self, r):
+        s = 0
+        while r > 0:
+            s += self.tree[r]
+            r -= r & -r
+        return s
+
+    def kth(self, k):
+        """The rank of the k-th (1-based) counted one."""
+        pos, step = 0, self.top
+        while step:
+            if pos + step <= self.n and self.tree[pos + step] < k:
+                pos += step
+                k -= self.tree[pos]
+            step >>= 1
+        return pos
+
+
+def first_overlap(rects):
+    """(i, j) of two rectangles (x0, x1, y0, y1) whose interiors intersect, or None; touching is no overlap.
+
+    A sweep along x over the rectangles' x0 / x1 (a removal before an insertion at the same x) keeps the
+    active ones in a Fenwick tree ordered by y0.  Until an overlap is found the active y-intervals are
+    disjoint, so a new one overlaps some active interval iff it overlaps its neighbour below or above in
+    y0 order: O(n log n) in all."""
+    n = len(rects)
+    order = sorted(range(n), key=lambda i: (rects[i][2], i))  # by y0
+    rank = [0] * n
+    for r, i in enumerate(order):
+        rank[i] = r
+    events = sorted([(rc[1], 0, i) for i, rc in enumerate(rects)] + [(rc[0], 1, i) for i, rc in enumerate(rects)])
+    active, count = _Fenwick(n), 0
+    for _, insert, i in events:
+        if not insert:
+            active.add(rank[i], -1)
+            count -= 1
+            continue
+        below = active.below(rank[i])
+        y0, y1 = rects[i][2], rects[i][3]
+        if below and rects[order[active.kth(below)]][3] > y0:
+            return order[active.kth(below)], i
+        if below < count and rects[order[active.kth(below + 1)]][2] < y1:
+            return order[active.kth(below + 1)], i
+        active.add(rank[i], 1)
+        count += 1
+    return None
+
+
+#: the largest scene file read (bytes): a scene is a few kB; bigger files (or devices) are refused unread
+MAX_SCENE_BYTES = 1 << 20
+
+
+def read_scene_text(path):
+    """The text of a scene file: a regular file of at most MAX_SCENE_BYTES bytes of UTF-8."""
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such scene file") from None
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot read the scene file ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise SceneError(f"{path}: is a directory, not a scene file")
+    if not stat.S_ISREG(info.st_mode):
+        raise SceneError(f"{path}: not a regular file (a device, pipe or socket is not read)")
+    if info.st_size > MAX_SCENE_BYTES:
+        raise SceneError(f"{path}: {info.st_size} bytes, above the scene file limit of {MAX_SCENE_BYTES} bytes")
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_SCENE_BYTES + 1)  # bounded even if the file grows meanwhile
+    except OSError as exc:
+        raise SceneError(f"{path}: cannot read the scene file ({exc.strerror or exc})") from None
+    if len(raw) > MAX_SCENE_BYTES:
+        raise SceneError(f"{path}: above the scene file limit of {MAX_SCENE_BYTES} bytes")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
+                         "TOML scene files are UTF-8") from None
 
 
 def load_scene(path, overrides=None):
     """Read and validate a scene file.  ``overrides`` (dict of dicts) is merged over it."""
     path = Path(path)
+    text = read_scene_text(path)
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SceneError(f"{path}: not valid TOML: arrays or tables nested too deeply") from None
     if overrides:
         data = merge(data, overrides)
     return parse_scene(data, path)

@@ -1,9 +1,10 @@
 """``ancf-plate``: run and check scene files.
 
     ancf-plate run SCENE.toml [--backend fenicsx|direct] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
-    ancf-plate check SCENE.toml
+                              [--max-memory GB]
+    ancf-plate check SCENE.toml [--max-memory GB]
     ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
-    ancf-plate verify [--quick] [--out reports]   (same as python -m verification)
+    ancf-plate verify [--quick] [--out DIR]   (same as python -m verification)
 
 Exit status: 0 success, 1 a solve that did not converge (last converged step saved), 2 bad input.
 """
@@ -11,24 +12,42 @@ Exit status: 0 success, 1 a solve that did not converge (last converged step sav
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from formulation.physics.scene import SceneError, load_scene
-from formulation.results import summary_lines
+from formulation.results import OUTPUT_FILES, out_path_problem, summary_lines
 from meshes import element_patches, mesh_for_scene
+from meshes.estimate import check_memory, memory_estimate, memory_limit
 from meshes.gmsh_mesh import write_mesh_files
 
 BACKENDS = ("direct", "fenicsx")
 
 
-def _describe(scene):
-    """What the scene contains and what the solve will build."""
+#: ``check`` builds the mesh (to count the stacks per element) only up to this many elements
+CHECK_BUILD_LIMIT = 200_000
+
+
+def _memory_lines(elements, limit):
+    """The memory estimate of both back ends, against the limit."""
+    est = {b: memory_estimate(elements, b) / (1 << 30) for b in BACKENDS}
+    where = f"limit {limit / (1 << 30):.3g} GB" if limit else "no limit known"
+    return [f"  memory estimate: {est['fenicsx']:.3g} GB (fenicsx, all ranks), {est['direct']:.3g} GB (direct); {where}"]
+
+
+def _describe(scene, limit):
+    """What the scene contains and what the solve will build (the mesh only when it is small)."""
+    elements, _ = check_memory(scene, "fenicsx", limit)
+    kind = f"structured mesh {scene.mesh.nx} x {scene.mesh.ny}" if scene.mesh.mesher == "structured" else "gmsh mesh"
+    head = [f"scene: {scene.title}"]
+    if elements > CHECK_BUILD_LIMIT:
+        return head + [f"  plate {scene.length:g} m x {scene.width:g} m, {kind} = {elements} elements (not built: more "
+                       f"than {CHECK_BUILD_LIMIT}, so the stacks per element are not counted)"] + _memory_lines(elements, limit)
     mesh = mesh_for_scene(scene)
     cover = element_patches(mesh, scene.patches)
-    kind = f"structured mesh {scene.mesh.nx} x {scene.mesh.ny}" if scene.mesh.mesher == "structured" else "gmsh mesh"
-    lines = [f"scene: {scene.title}", f"  plate {scene.length:g} m x {scene.width:g} m, "
-             f"{kind} = {mesh.num_elements} elements, {mesh.num_nodes} nodes"]
+    lines = head + [f"  plate {scene.length:g} m x {scene.width:g} m, "
+                    f"{kind} = {mesh.num_elements} elements, {mesh.num_nodes} nodes"] + _memory_lines(elements, limit)
     for name, m in scene.materials.items():
         piezo = f", e31 = {m.e31:g} C/m^2, permittivity = {m.permittivity:g} F/m" if m.is_piezo else ""
         rho = f", density = {m.density:g} kg/m^3" if m.density is not None else ", no density"
@@ -87,13 +106,40 @@ def _parser():
     run.add_argument("--petsc-options", default=None, help="fenicsx backend: PETSc options, e.g. '-ksp_type gmres'")
     chk = sub.add_parser("check", help="validate a scene and describe the solve")
     chk.add_argument("scene")
+    for p in (run, chk):
+        p.add_argument("--max-memory", type=float, default=None, metavar="GB",
+                       help="refuse scenes whose memory estimate is above GB (default: this machine's memory)")
     msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
     msh.add_argument("scene")
     msh.add_argument("-o", "--output", default="mesh.msh", help="gmsh file (.msh); .vtu and .png are written beside it")
     ver = sub.add_parser("verify", help="run the verification checks and studies, write a report")
     ver.add_argument("--quick", action="store_true", help="the CI subset")
-    ver.add_argument("--out", default="reports")
+    ver.add_argument("--out", default=None, help="report directory (default: reports/; results/verification-quick/ with --quick)")
     return parser
+
+
+def mpi_size_and_rank():
+    """(ranks, rank) of this process from the launcher's environment (Open MPI, MPICH, PMIx), without MPI."""
+    for size, rank in (("OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"), ("PMI_SIZE", "PMI_RANK"), ("PMIX_SIZE", "PMIX_RANK")):
+        if os.environ.get(size, "").isdigit() and os.environ.get(rank, "").isdigit():
+            return int(os.environ[size]), int(os.environ[rank])
+    return 1, 0
+
+
+def _checked_run_inputs(args, scene):
+    """Everything about a run that can be refused before a back end is loaded (SceneError)."""
+    ranks, _ = mpi_size_and_rank()
+    if args.backend == "direct":
+        if args.petsc_options:
+            raise SceneError("--petsc-options: only the fenicsx backend uses PETSc options (--backend direct was given)")
+        if ranks > 1:
+            raise SceneError(f"--backend direct: the direct back end runs on one process ({ranks} MPI ranks given); "
+                             "use the fenicsx backend under mpirun")
+    if args.max_memory is not None and not args.max_memory > 0:
+        raise SceneError(f"--max-memory: must be > 0 GB, got {args.max_memory:g}")
+    check_memory(scene, args.backend, memory_limit(args.max_memory), ranks)
+    if args.out is not None and (problem := out_path_problem(args.out)):
+        raise SceneError(problem)
 
 
 def _solve(args, scene):
@@ -102,9 +148,8 @@ def _solve(args, scene):
     if args.backend == "fenicsx":
         from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
 
-        return run_fenicsx(scene, out=args.out, progress=not args.quiet, petsc_options=parse_petsc_options(args.petsc_options))
-    if args.petsc_options:
-        raise SceneError("--petsc-options: only the fenicsx backend uses PETSc options (--backend direct was given)")
+        options = parse_petsc_options(args.petsc_options)
+        return run_fenicsx(scene, out=args.out, progress=not args.quiet, petsc_options=options)
     from verification.direct.run import run_direct
 
     mesh_for_scene(scene)  # mesh-dependent checks before any work
@@ -114,16 +159,13 @@ def _solve(args, scene):
 def _run(args):
     overrides = {"analysis": {"curvature": args.curvature}} if args.curvature else None
     scene = load_scene(args.scene, overrides)
+    _checked_run_inputs(args, scene)
     result, ok = _solve(args, scene)
-    if result.get("mpi", {}).get("ranks", 1) > 1:
-        from mpi4py import MPI
-
-        if MPI.COMM_WORLD.rank:  # under mpirun only rank 0 reports
-            return 0 if ok else 1
+    if mpi_size_and_rank()[1]:  # under mpirun only rank 0 reports
+        return 0 if ok else 1
     print("\n".join(summary_lines(result)))
     if args.out:
-        written = [f for f in ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv")
-                   if (Path(args.out) / f).exists()]
+        written = [f for f in OUTPUT_FILES if (Path(args.out) / f).exists()]  # this run's: the last one's were removed
         print(f"  wrote {', '.join(written)} in {args.out}")
     if not ok:
         print(f"error: {result['solver']['message']}", file=sys.stderr)
@@ -131,24 +173,33 @@ def _run(args):
     return 0
 
 
+def _verify(args):
+    from verification.report import main as verify_main  # the evidence, only when asked for
+
+    return verify_main((["--quick"] if args.quick else []) + (["--out", args.out] if args.out else []))
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
     if args.command == "verify":
-        from verification.report import main as verify_main  # the evidence, only when asked for
-
-        return verify_main((["--quick"] if args.quick else []) + ["--out", args.out])
+        return _verify(args)
     try:
         if args.command == "run":
             return _run(args)
         scene = load_scene(args.scene)
         if args.command == "check":
-            print("\n".join(_describe(scene)))
+            print("\n".join(_describe(scene, memory_limit(args.max_memory))))
             return 0
-        mesh, paths = write_mesh_files(scene, args.output)
+        check_memory(scene, "direct", memory_limit())
+        try:
+            mesh, paths = write_mesh_files(scene, args.output)
+        except OSError as exc:
+            raise SceneError(f"-o: cannot write {args.output} ({exc.strerror or exc})") from None
         print(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes; wrote {', '.join(map(str, paths))}")
         return 0
     except SceneError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        if mpi_size_and_rank()[1] == 0:  # every rank finds the same input error: rank 0 says it, once
+            print(f"error: {exc}", file=sys.stderr)
         return 2
 
 

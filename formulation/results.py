@@ -1,17 +1,145 @@
-"""Result files shared by the back ends: result.json and a ParaView-readable VTU of the plate.
+"""Result files shared by the back ends: the output directory, result.json, VTU, CSV and XDMF writers.
 
-Files are written to a temporary name and renamed, so a failed run never leaves a half-written
-file.  The shape of result.json is the contract between back ends and verification scripts.
+Every file of a run is written under its final name inside a fresh staging directory in ``--out``
+(:class:`OutputDirectory`), and moved into ``--out`` only when the run is over: first the previous
+run's output files are removed, then the new ones are renamed in, result.json last.  A run that is
+killed leaves no partially written file under a final name and never a mix of two runs' files
+(XDMF keeps its reference to the .h5 beside it: both move together under the same basenames).
+The shape of result.json is the contract between back ends and verification scripts.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from formulation.physics.scene import SceneError
+
+#: every file a run may write into --out (result.json is moved in last, and removed first)
+OUTPUT_FILES = ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv")
+STAGING_PREFIX = ".ancf-staging-"
+
+
+def out_path_problem(out):
+    """Why ``out`` cannot be an output directory (one line), or None."""
+    if not str(out).strip():
+        return "--out: empty path (give a directory)"
+    path = Path(out).absolute()
+    if path.exists() and not path.is_dir():
+        return f"--out: {out} exists and is not a directory"
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"--out: {out} lies under {probe}, which is not a directory"
+    return None
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove(path):
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+
+
+class OutputDirectory:
+    """``--out``: checked and a staging directory made before the solve, committed by renames after it.
+
+    ``comm`` (an mpi4py communicator, or None in serial): rank 0 makes, commits and discards; every rank
+    gets the staging path (all write into it collectively, e.g. dolfinx's XDMF); barriers around.
+    """
+
+    def __init__(self, out, comm=None):
+        self.final, self.comm = Path(out), comm
+        self.rank = comm.rank if comm is not None else 0
+        self.staging, self.created = None, []
+        problem = None
+        if self.rank == 0:
+            problem = out_path_problem(out) or self._make()
+        if comm is not None:
+            problem, staging = comm.bcast((problem, self.staging), root=0)
+            self.staging = staging
+        if problem:
+            raise SceneError(problem)
+
+    def _make(self):
+        """Rank 0: --out and its missing parents, a fresh staging directory; a problem line or None."""
+        missing = []
+        probe = self.final.absolute()
+        while not probe.exists():
+            missing.append(probe)
+            probe = probe.parent
+        try:
+            for d in reversed(missing):
+                d.mkdir()
+                self.created.append(d)
+            for old in self.final.glob(STAGING_PREFIX + "*"):
+                pid = old.name[len(STAGING_PREFIX):].split("-")[0]
+                if pid.isdigit() and not _pid_alive(int(pid)):
+                    shutil.rmtree(old, ignore_errors=True)  # left by a killed run
+            self.staging = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{os.getpid()}-", dir=self.final))
+        except OSError as exc:
+            self.discard()
+            return f"--out: cannot write in {self.final} ({exc.strerror or exc})"
+        return None
+
+    def path(self, name):
+        """Where to write the output file ``name`` (inside the staging directory)."""
+        return self.staging / name
+
+    def _barrier(self):
+        if self.comm is not None:
+            self.comm.barrier()
+
+    def commit(self):
+        """Move the staged files into --out (collective): the previous run's files out first, result.json last."""
+        self._barrier()
+        if self.rank == 0:
+            for name in OUTPUT_FILES:
+                _remove(self.final / name)
+            staged = sorted(os.listdir(self.staging), key=lambda n: n == "result.json")
+            for name in staged:
+                os.replace(self.staging / name, self.final / name)
+            self.staging.rmdir()
+        self.staging = None
+        self._barrier()
+
+    def discard(self):
+        """Remove the staging directory and the directories this run created (rank 0; not collective)."""
+        if self.rank == 0:
+            if self.staging is not None:
+                shutil.rmtree(self.staging, ignore_errors=True)
+            for d in reversed(self.created):
+                with contextlib.suppress(OSError):
+                    d.rmdir()
+        self.staging = None
+
+
+@contextlib.contextmanager
+def output_directory(out, comm=None):
+    """An OutputDirectory for ``out`` (None when out is None), discarded unless committed."""
+    od = OutputDirectory(out, comm) if out is not None else None
+    try:
+        yield od
+    finally:
+        if od is not None and od.staging is not None:
+            od.discard()
 
 
 def atomic_write(path, write):

@@ -1,4 +1,6 @@
-"""``python -m verification [--quick] [--out reports]``: run every check and study, write the report.
+"""``python -m verification [--quick] [--out DIR]``: run every check and study, write the report (default reports/).
+
+A quick report goes to results/verification-quick/ unless --out says otherwise.
 
 Writes OUT/verification.md (every number, its reference and tolerance, pass/fail), OUT/verification.json
 and PNG work-precision plots; exits 1 if any check fails.  ``--quick`` runs the subset meant for CI.
@@ -136,11 +138,17 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=(), skipp
     return passed == len(checks)
 
 
+#: where a quick report goes unless --out says otherwise (never over the committed full report in reports/)
+QUICK_OUT = "results/verification-quick"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m verification", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the CI subset")
-    ap.add_argument("--out", default="reports")
+    ap.add_argument("--out", default=None,
+                    help=f"report directory (default: reports/, the committed full report; {QUICK_OUT}/ with --quick)")
     args = ap.parse_args(argv)
+    args.out = args.out or (QUICK_OUT if args.quick else "reports")
 
     def log(msg):
         print(msg, file=sys.stderr, flush=True)

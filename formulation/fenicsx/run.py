@@ -3,30 +3,36 @@
 from __future__ import annotations
 
 import dataclasses
+import shlex
 import time
-from pathlib import Path
 
 from mpi4py import MPI
 
 from formulation.fenicsx import fem_compat as fc
-from formulation.fenicsx.dynamic import DynamicError, solve_dynamic
+from formulation.fenicsx.dynamic import DynamicError, FenicsxDynamicResult, solve_dynamic
 from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_of, write_dynamic_fields
 from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
-from formulation.fenicsx.static import FenicsxSolveError, solve_static
+from formulation.fenicsx.static import FenicsxSolveError, check_petsc_options, solve_static
 from formulation.physics.scene import SceneError
-from formulation.results import history_table, static_result_dict, step_entry, write_csv, write_json
+from formulation.results import history_table, output_directory, static_result_dict, step_entry, write_csv, write_json
 
 
 def parse_petsc_options(text):
-    """'-ksp_type gmres -pc_type ilu -snes_monitor' -> {"ksp_type": "gmres", "pc_type": "ilu", "snes_monitor": ""}."""
+    """'-ksp_type gmres -pc_type ilu -snes_monitor' -> {"ksp_type": "gmres", "pc_type": "ilu", "snes_monitor": ""}.
+
+    Split like a shell (quotes group, and must be balanced); a problem is a SceneError naming the option."""
+    try:
+        tokens = shlex.split(text or "")
+    except ValueError as exc:
+        raise SceneError(f"--petsc-options: {exc} in {text!r}") from None
     out, key = {}, None
-    for tok in (text or "").split():
+    for tok in tokens:
         is_value = key is not None and not (tok.startswith("-") and not _is_number(tok))
         if is_value:
             out[key], key = tok, None
             continue
-        if not tok.startswith("-") or len(tok) < 2:
+        if not tok.startswith("-") or len(tok.lstrip("-")) == 0:
             raise SceneError(f"--petsc-options: expected an option name starting with '-', got {tok!r}")
         key = tok.lstrip("-")
         out[key] = ""
@@ -53,33 +59,45 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
     """Solve a static or dynamic scene with dolfinx; write result.json and the field files to ``out``.
 
     Returns (result, ok); ok is False when the solve stopped early (the result then holds the
-    converged steps).  ``timing.jit`` is the form-compilation time.
+    converged steps).  ``timing.jit`` is the form-compilation time.  The PETSc options and ``out``
+    are checked before anything is built (SceneError); the files are written collectively into a
+    staging directory and move into ``out`` when the run is over (formulation.results.OutputDirectory).
     """
     comm = comm or MPI.COMM_WORLD
-    if scene.analysis.kind == "dynamic":
-        return run_fenicsx_dynamic(scene, out, progress, form, petsc_options, comm, jit_options)
-    if scene.analysis.kind != "static":
+    if scene.analysis.kind not in ("static", "dynamic"):
         raise SceneError(f"analysis.kind: the fenicsx backend solves static and dynamic scenes, got {scene.analysis.kind!r}")
-    t0 = time.perf_counter()
-    problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
-    setup = time.perf_counter() - t0
-    try:
-        res, ok = solve_static(problem, scene.analysis, [p.at for p in scene.outputs], progress, petsc_options), True
-    except FenicsxSolveError as exc:
-        res, ok = exc.result, False
-    if out is not None and res.states:
-        write_static_fields(problem, res.u, out)
-    timing = dict(res.timing, setup=setup, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
-    result = result_of(scene, res, timing)
-    if out is not None and comm.rank == 0:
-        write_json(Path(out) / "result.json", result)
+    check_petsc_options(comm, scene.analysis, petsc_options)
+    with output_directory(out, comm) as od:
+        if scene.analysis.kind == "dynamic":
+            return _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options)
+        t0 = time.perf_counter()
+        problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
+        setup = time.perf_counter() - t0
+        try:
+            res, ok = solve_static(problem, scene.analysis, [p.at for p in scene.outputs], progress, petsc_options), True
+        except FenicsxSolveError as exc:
+            res, ok = exc.result, False
+        if od is not None and res.states:
+            write_static_fields(problem, res.u, od.staging)
+        timing = dict(res.timing, setup=setup, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
+        result = result_of(scene, res, timing)
+        _commit(od, comm, result)
     return result, ok
 
 
-def run_fenicsx_dynamic(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
-    """A dynamic scene: result dict with the "history" list, result.json, history.csv and plate.xdmf
-    (a time series) in ``out``.  Returns (result, ok) like run_fenicsx."""
-    comm = comm or MPI.COMM_WORLD
+def _commit(od, comm, result, csv=None):
+    """result.json (and history.csv) by rank 0, then every staged file into --out (collective)."""
+    if od is None:
+        return
+    if comm.rank == 0:
+        if csv is not None:
+            write_csv(od.path("history.csv"), *csv)
+        write_json(od.path("result.json"), result)
+    od.commit()
+
+
+def _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options):
+    """run_fenicsx of a dynamic scene; a failed initial static state is a failed run with no time step."""
     t0 = time.perf_counter()
     static = scene.analysis.initial == "static"
     factors = {h: scene.history(h)(0.0) for h in scene.histories} if static else None
@@ -88,12 +106,17 @@ def run_fenicsx_dynamic(scene, out=None, progress=True, form=None, petsc_options
     setup = time.perf_counter() - t0
     points = [p.at for p in scene.outputs]
     u0, t_static = None, 0.0
+    jit = {"jit": problem.timing["jit"], "jit_forms": problem.jit_seconds}
     if static:
         settings = dataclasses.replace(scene.analysis, kind="static")
         try:
             u0 = solve_static(problem, settings, (), progress, petsc_options).u
         except FenicsxSolveError as exc:
-            raise DynamicError(f"initial static state: {exc}", None) from None
+            res = FenicsxDynamicResult(problem=problem, message=f"initial static state: {exc}")
+            res.timing["total"] = time.perf_counter() - t0
+            result = dynamic_result_of(scene, res, dict(res.timing, setup=setup, **jit))
+            _commit(od, comm, result)
+            return result, False
         t_static = time.perf_counter() - t0 - setup
     t1 = time.perf_counter()
     dyn = DynamicProblem(problem, scene)
@@ -102,15 +125,10 @@ def run_fenicsx_dynamic(scene, out=None, progress=True, form=None, petsc_options
         res, ok = solve_dynamic(dyn, scene.analysis, points, progress, petsc_options, initial_state=u0), True
     except DynamicError as exc:
         res, ok = exc.result, False
-    timing = dict(res.timing, setup=setup, initial_static=t_static, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
+    jit = {"jit": problem.timing["jit"], "jit_forms": dict(problem.jit_seconds)}
+    timing = dict(res.timing, setup=setup, initial_static=t_static, **jit)
     result = dynamic_result_of(scene, res, timing)
-    if out is not None:
-        out = Path(out)
-        if res.records:
-            write_dynamic_fields(out / "plate.xdmf", res)
-        if comm.rank == 0:
-            if res.records:
-                cols, rows = history_table(result)
-                write_csv(out / "history.csv", cols, rows)
-            write_json(out / "result.json", result)
+    if od is not None and res.records:
+        write_dynamic_fields(od.path("plate.xdmf"), res)
+    _commit(od, comm, result, history_table(result) if res.records else None)
     return result, ok

@@ -22,6 +22,7 @@ from petsc4py import PETSc
 
 from formulation.algorithms.newton import StopTest, roundoff_floor
 from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
+from formulation.physics.scene import SceneError
 
 REASON = PETSc.SNES.ConvergedReason
 OPTIONS_PREFIX = "ancf_"
@@ -94,6 +95,58 @@ def snes_options(comm, settings, petsc_options=None):
         opts.pop("pc_factor_mat_solver_type", None)
     opts.update(user)
     return opts
+
+
+CHECK_PREFIX = "ancf_check_"
+
+
+def check_petsc_options(comm, settings, petsc_options):
+    """Refuse what PETSc cannot use in ``petsc_options`` before anything is built: a SceneError naming the option.
+
+    A SNES with the run's options (formulation.fenicsx.static.snes_options) is set up on a 2 x 2 identity
+    (types, and the factorization package, are looked up then), on this process alone."""
+    if not petsc_options:
+        return
+    try:
+        opts = snes_options(comm, settings, petsc_options)
+    except ValueError as exc:
+        raise SceneError(f"--petsc-options: {exc}") from None
+    db = PETSc.Options()
+    for key, val in opts.items():
+        db[CHECK_PREFIX + key] = val
+    snes, A = PETSc.SNES().create(PETSc.COMM_SELF), PETSc.Mat().createAIJ((2, 2), nnz=1, comm=PETSc.COMM_SELF)
+    try:
+        _identity(A)
+        snes.setOptionsPrefix(CHECK_PREFIX)
+        snes.setFromOptions()
+        ksp = snes.getKSP()
+        ksp.setFromOptions()
+        ksp.setOperators(A)
+        ksp.setUp()
+    except PETSc.Error as exc:
+        raise SceneError(petsc_refusal(exc, petsc_options)) from None
+    finally:
+        for key in opts:
+            db.delValue(CHECK_PREFIX + key)
+        snes.destroy()
+        A.destroy()
+
+
+def _identity(A):
+    for i in range(A.getSize()[0]):
+        A.setValue(i, i, 1.0)
+    A.assemble()
+
+
+def petsc_refusal(exc, petsc_options):
+    """One line: the user option PETSc refused (the first whose value it names) and PETSc's reason."""
+    lines = [ln.split("] ", 1)[-1].strip() for ln in str(exc).splitlines() if ln.strip()]
+    reason = lines[-1] if lines else str(exc)
+    for key, val in petsc_options.items():
+        if val and str(val) in reason:
+            return f"--petsc-options: -{key.lstrip('-')} {val}: {reason}"
+    given = " ".join(f"-{k.lstrip('-')} {v}".strip() for k, v in petsc_options.items())
+    return f"--petsc-options: PETSc refused '{given}': {reason}"
 
 
 def mark_symmetric(A):

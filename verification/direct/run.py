@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import dataclasses
 
 import numpy as np
 
@@ -10,6 +10,7 @@ from formulation.results import (
     dynamic_result_dict,
     history_entry,
     history_table,
+    output_directory,
     static_result_dict,
     step_entry,
     write_csv,
@@ -17,8 +18,8 @@ from formulation.results import (
     write_time_series,
     write_vtu,
 )
-from verification.direct.dynamic import DynamicError, Loads, solve_dynamic
-from verification.direct.model import build_model
+from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
+from verification.direct.model import System, build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
 from verification.direct.static import SolveError, solve_static
 
@@ -67,28 +68,36 @@ def write_dynamic_fields(path, scene, res):
 
 
 def run_direct(scene, out=None, progress=True, form=None):
-    """Solve (static or dynamic); write result.json and fields to ``out`` when given.  Returns (result, ok)."""
-    model = build_model(scene, form=form)
-    if scene.analysis.kind == "dynamic":
-        return _run_dynamic(scene, model, out, progress)
-    try:
-        res = solve_static(scene, model, progress=progress)
-        ok = True
-    except SolveError as exc:
-        res, ok = exc.result, False
-    result = result_of(scene, res)
-    if out is not None:
-        out = Path(out)
-        if res.states:
-            write_fields(out / "plate.vtu", res)
-        write_json(out / "result.json", result)
+    """Solve (static or dynamic); write result.json and fields to ``out`` when given.  Returns (result, ok).
+
+    ``out`` is checked (and its staging directory made, formulation.results.OutputDirectory) before
+    anything is built; the files move into it when the run is over."""
+    with output_directory(out) as od:
+        model = build_model(scene, form=form)
+        if scene.analysis.kind == "dynamic":
+            result, ok, res = _run_dynamic(scene, model, progress)
+            if od is not None:
+                if res.records:
+                    write_dynamic_fields(od.path("plate.xdmf"), scene, res)
+                    write_csv(od.path("history.csv"), *history_table(result))
+                write_json(od.path("result.json"), result)
+                od.commit()
+            return result, ok
+        try:
+            res, ok = solve_static(scene, model, progress=progress), True
+        except SolveError as exc:
+            res, ok = exc.result, False
+        result = result_of(scene, res)
+        if od is not None:
+            if res.states:
+                write_fields(od.path("plate.vtu"), res)
+            write_json(od.path("result.json"), result)
+            od.commit()
     return result, ok
 
 
 def initial_static_state(scene, model, progress):
     """Static equilibrium under the loads and voltages at t = 0 (for initial = "static")."""
-    import dataclasses
-
     loads = Loads(scene, model)
     n, m, w = loads.actuators(0.0)
     static_model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w)
@@ -96,21 +105,15 @@ def initial_static_state(scene, model, progress):
     return solve_static(static_scene, static_model, progress=progress).u
 
 
-def _run_dynamic(scene, model, out, progress):
+def _run_dynamic(scene, model, progress):
+    """(result dict, ok, DynamicResult); a failed initial static state is a failed run with no time step."""
     try:
         u0 = initial_static_state(scene, model, progress) if scene.analysis.initial == "static" else None
-        res = solve_dynamic(scene, model, progress=progress, initial_state=u0)
-        ok = True
     except SolveError as exc:
-        raise DynamicError(f"initial static state: {exc}", None) from None
+        res = DynamicResult(system=System(model, reduced=True), message=f"initial static state: {exc}")
+        return dynamic_result_of(scene, res), False, res
+    try:
+        res, ok = solve_dynamic(scene, model, progress=progress, initial_state=u0), True
     except DynamicError as exc:
         res, ok = exc.result, False
-    result = dynamic_result_of(scene, res)
-    if out is not None:
-        out = Path(out)
-        if res.records:
-            write_dynamic_fields(out / "plate.xdmf", scene, res)
-            cols, rows = history_table(result)
-            write_csv(out / "history.csv", cols, rows)
-        write_json(out / "result.json", result)
-    return result, ok
+    return dynamic_result_of(scene, res), ok, res

@@ -4,7 +4,10 @@ Forces and actuator voltages ramp together with the load factor lam in [0, 1].  
 starts from a secant predictor through the last two converged states; when Newton fails
 (iteration limit, a non-finite value, a singular tangent) the increment is halved and retried
 (at most ``max_cutbacks`` times in a row), and after a success it grows back (doubling, never
-past the nominal step 1 / load_steps).  The Newton solve itself is the back end's (its own loop,
+past the nominal step 1 / load_steps).  The increment has a floor, 1 / (load_steps 2^max_cutbacks):
+the smallest step the cut-backs of one nominal step reach.  Successes between failures could
+otherwise shrink it without bound (the cut-back count restarts after every converged step); a
+step that fails at the floor ends the solve.  The Newton solve itself is the back end's (its own loop,
 or PETSc SNES), given as a "solve at load factor" callable that uses the shared
 :class:`formulation.algorithms.newton.StopTest`.
 """
@@ -32,6 +35,7 @@ class LoadSteppingRun:
 
     iterations: list = field(default_factory=list)  # Newton iterations of every converged step
     cutbacks: int = 0
+    line_searches: int = 0  # Newton steps shortened by formulation.algorithms.linesearch
     converged: bool = False
     final_residual: float = float("nan")
     message: str = ""
@@ -57,9 +61,10 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
     raises one of NEWTON_FAILURES when it fails; ``stop`` is the StopTest it uses (started here before
     every solve, accepted after every success); ``on_step(lam, u, iterations, |R|)`` records a
     converged step.  ``run`` (a LoadSteppingRun) receives the counters.  Raises SolveError (with
-    ``run``) when a step still fails after ``max_cutbacks`` halvings in a row.
+    ``run``) when a step still fails after ``max_cutbacks`` halvings in a row, or at the increment's floor.
     """
     nominal = 1.0 / load_steps
+    floor = nominal / 2.0**max_cutbacks
     u, lam, dlam, cuts_in_a_row = u0, 0.0, nominal, 0
     history = []  # the last two converged (lam, u)
     while lam < 1.0 - 1e-14:
@@ -77,7 +82,12 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
                 run.message = (f"static solve: Newton failed at load factor {target:.6f} after "
                                f"{max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
                 raise SolveError(run.message, run) from None
-            dlam /= 2.0
+            if target - lam <= floor * (1.0 + 1e-9):
+                run.message = (f"static solve: Newton failed at load factor {target:.6f} with the load increment at "
+                               f"its floor {floor:.3g} = 1 / (load_steps 2^max_cutbacks) ({exc}); "
+                               f"last converged load factor {lam:.6f}")
+                raise SolveError(run.message, run) from None
+            dlam = max(dlam / 2.0, floor)
             continue
         u, lam, cuts_in_a_row = u_new, target, 0
         stop.accept()

@@ -20,6 +20,7 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
 from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
 from formulation.physics.scene import SceneError
@@ -183,6 +184,8 @@ class NewtonSolver:
         comm = problem.comm
         self.lam = 0.0
         self.stop = StopTest(settings.tolerance)
+        self.search = linesearch.applies(problem.num_phi)  # formulation.algorithms.linesearch
+        self.pi, self.line_searches = None, 0
         self.calls = 0.0  # seconds in residual/tangent callbacks
         self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
         self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
@@ -227,10 +230,13 @@ class NewtonSolver:
 
     def _converged(self, snes, it, norms):
         fnorm = norms[2]
-        if not np.isfinite(fnorm):
-            return REASON.DIVERGED_FNORM_NAN
         if it == 0:
+            self.pi = self._energy(snes.getSolution()) if self.search else None
+            if not np.isfinite(fnorm):
+                return REASON.DIVERGED_FNORM_NAN
             return REASON.CONVERGED_FNORM_ABS if fnorm == 0.0 else REASON.ITERATING
+        if not np.isfinite(fnorm) and not self.search:
+            return REASON.DIVERGED_FNORM_NAN
         energy = abs(snes.getSolutionUpdate().dot(self.R_prev))
         if not np.isfinite(energy):
             return REASON.DIVERGED_FNORM_NAN
@@ -240,9 +246,49 @@ class NewtonSolver:
         rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
         if self.stop.converged(energy, rmax, lambda: self._roundoff_floor(snes)):
             return REASON.CONVERGED_FNORM_RELATIVE
+        if self.search:
+            fnorm = self._line_search(snes, fnorm)
+            if not np.isfinite(fnorm):
+                return REASON.DIVERGED_FNORM_NAN
         if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
             return REASON.CONVERGED_FNORM_ABS
         return REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
+
+    def _energy(self, x):
+        t0 = time.perf_counter()
+        value = float(self.problem.energy(x, self.lam))
+        self.calls += time.perf_counter() - t0
+        return value
+
+    def _line_search(self, snes, fnorm):
+        """The shared step length (formulation.algorithms.linesearch) of SNES's full step x = x_prev - Y:
+        x and SNES's residual are replaced when it is shorter.  Returns the norm of the residual at x."""
+        x, y = snes.getSolution(), snes.getSolutionUpdate()
+        pi1 = self._energy(x)
+        x_prev = x.copy()
+        x_prev.axpy(1.0, y)
+        trial, last = x.duplicate(), {}
+
+        def energy_at(alpha):
+            x_prev.copy(trial)
+            trial.axpy(-alpha, y)
+            last[alpha] = self._energy(trial)
+            return last[alpha]
+
+        alpha, _ = linesearch.step_length(energy_at, self.pi, pi1, -y.dot(self.R_prev))
+        if alpha != 1.0:
+            x_prev.copy(x)
+            x.axpy(-alpha, y)
+            F = snes.getFunction()[0]
+            self._residual(snes, x, F)
+            fnorm = F.norm()
+            self.line_searches += 1
+            if self.log:
+                self.log(f"    line search: step length {alpha:.3g} (the full step raises the potential)")
+        self.pi = last[alpha] if alpha != 1.0 else pi1
+        for v in (x_prev, trial):
+            v.destroy()
+        return fnorm
 
     # ------------------------------------------------------------------ one load step
     def solve(self, x, lam):
@@ -294,6 +340,7 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
             its, rnorm = newton.solve(x, lam)
         finally:
             res.timing["linear_solve"] += newton.linear_time
+            res.line_searches = newton.line_searches
         return x.getArray().copy(), its, rnorm
 
     def on_step(lam, u, its, rnorm):

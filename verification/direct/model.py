@@ -349,11 +349,18 @@ class System:
 
     def residual(self, u, lam, tangent=True, act=None, f_ext=None):
         """R = dPi/du and (optionally) K = d2Pi/du2 as CSR (loads as in :meth:`energy`)."""
+        R, K, _ = self.residual_and_energy(u, lam, tangent, act, f_ext)
+        return R, K
+
+    def residual_and_energy(self, u, lam, tangent=True, act=None, f_ext=None):
+        """(R, K or None, Pi) at u: the element kernels give the energy with the forces."""
         qe, phie = self.element_state(u)
-        _, fe, Ke = element_kernels(self.model, qe, phie, lam, tangent=tangent, act=act)
+        e, fe, Ke = element_kernels(self.model, qe, phie, lam, tangent=tangent, act=act)
+        f = lam * self.model.f_ext if f_ext is None else f_ext
         R = self.assembler.vector(fe)
-        R[: self.nf] -= (lam * self.model.f_ext if f_ext is None else f_ext)[self.free]
-        return R, (self.assembler.matrix(Ke) if tangent else None)
+        R[: self.nf] -= f[self.free]
+        q, _ = self.split(u)
+        return R, (self.assembler.matrix(Ke) if tangent else None), e.sum() - f @ q
 
     def matrix(self, Ke):
         """Assemble element matrices (E, 36, 36) of the coordinates (e.g. the mass) on this numbering."""

@@ -18,6 +18,7 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
 from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
 from verification.direct.model import System, build_model
@@ -140,16 +141,20 @@ def tangent_floor(K, u, q_mask):
     return roundoff_floor(lambda x: abs(K) @ x, u, q_mask)
 
 
-def newton(system, u, lam, settings, timing, stop, log=None, linear=None):
+def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts=None):
     """Newton iterations at a fixed load factor; returns (u, iterations, residual norm) or raises.
 
     Stops when the shared StopTest (formulation.algorithms.newton) says so: the energy norm |du.R|
     relative to the step's first one (or the first step's), or the residual at its round-off floor.
+    A step that is not the last goes the shared line search's length along du
+    (formulation.algorithms.linesearch: the full step unless it raises the potential); ``counts``
+    (a LoadSteppingRun) counts the shortened steps in ``line_searches``.
     """
     q_mask = system.q_mask
+    search = linesearch.applies(system.model.num_phi)
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
-        R, K = system.residual(u, lam)
+        R, K, pi = system.residual_and_energy(u, lam)
         timing["assembly"] += time.perf_counter() - t0
         rnorm = float(np.linalg.norm(R))
         if not np.isfinite(rnorm):
@@ -162,14 +167,29 @@ def newton(system, u, lam, settings, timing, stop, log=None, linear=None):
         if not np.all(np.isfinite(du)):
             raise FloatingPointError("singular tangent")
         energy = abs(float(du @ R))
-        q = u
-        u = u + du
         if log:
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if stop.converged(energy, np.abs(R).max(), functools.partial(tangent_floor, K, q, q_mask)):
-            R, _ = system.residual(u, lam, tangent=False)
-            return u, it, float(np.linalg.norm(R))
+        if stop.converged(energy, np.abs(R).max(), functools.partial(tangent_floor, K, u, q_mask)):
+            R, _ = system.residual(u + du, lam, tangent=False)
+            return u + du, it, float(np.linalg.norm(R))
+        alpha = _step_length(system, u, du, lam, pi, float(R @ du), timing) if search else 1.0
+        if alpha != 1.0:
+            if counts is not None:
+                counts.line_searches += 1
+            if log:
+                log(f"    line search: step length {alpha:.3g} (the full step raises the potential)")
+        u = u + alpha * du
     raise FloatingPointError(f"no convergence in {settings.max_iterations} iterations")
+
+
+def _step_length(system, u, du, lam, pi0, slope, timing):
+    """The shared line search's step length along du (one energy evaluation when the full step is kept)."""
+    t0 = time.perf_counter()
+    with np.errstate(over="ignore", invalid="ignore"):
+        pi1 = float(system.energy(u + du, lam))
+        alpha, _ = linesearch.step_length(lambda a: float(system.energy(u + a * du, lam)), pi0, pi1, slope)
+    timing["assembly"] += time.perf_counter() - t0
+    return alpha
 
 
 def solve_static(scene, model=None, progress=True, stream=sys.stderr):
@@ -185,7 +205,7 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr):
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
 
     def solve_at(guess, lam):
-        return newton(system, guess, lam, settings, res.timing, stop, log, linear)
+        return newton(system, guess, lam, settings, res.timing, stop, log, linear, res)
 
     try:
         step_loads(solve_at, system.initial(), settings.load_steps, settings.max_cutbacks, res, stop,

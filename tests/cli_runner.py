@@ -36,19 +36,21 @@ class Finished:
         return [ln for ln in self.stderr.splitlines() if ln.strip()]
 
 
-def _limits():
-    resource.setrlimit(resource.RLIMIT_CPU, (CPU_SECONDS, CPU_SECONDS + 5))
-    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+def _limits(cpu_seconds):
+    def apply():
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu_seconds, cpu_seconds + 5))
+        resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+    return apply
 
 
-def run_cli(args, prefix=(), env=None, cwd=None):
+def run_cli(args, prefix=(), env=None, cwd=None, cpu_seconds=CPU_SECONDS):
     """``prefix`` + python -m formulation.cli ``args``, limited; returns a Finished."""
     cmd = [*prefix, sys.executable, "-m", "formulation.cli", *map(str, args)]
     # PYTHONPATH: this checkout's packages also when cwd is elsewhere
     full_env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(REPO), **(env or {})}
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen(cmd, cwd=cwd or REPO, env=full_env, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                                preexec_fn=_limits, start_new_session=True)
+                                preexec_fn=_limits(cpu_seconds), start_new_session=True)
         deadline, killed = time.monotonic() + WALL_SECONDS, False
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)

@@ -83,3 +83,4 @@ def test_dynamic_run_whose_initial_static_state_fails_writes_result_json(backend
     assert not result["solver"]["converged"] and result["solver"]["message"].startswith("initial static state:")
     assert result["history"] == [] and result["solver"]["time_steps"] == 0
     assert {p.name for p in out.iterdir()} == {"result.json"}  # no time step, no field file
+    assert f"wrote result.json in {out}" in done.stdout  # the files this run wrote, no other

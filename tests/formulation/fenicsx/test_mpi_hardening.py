@@ -1,0 +1,89 @@
+"""Under ``mpirun -n 2`` (issue 14): an input error is printed once, every rank exits 2, nothing is written;
+the output directory is committed collectively; a stalled solve ends with exit 1 as in serial.
+
+Open MPI's launcher adds its own banner whenever a rank exits non-zero (``Primary job terminated
+normally, but 1 process returned a non-zero exit code``); ``mpirun -q`` silences it, and then the one
+``error:`` line is all of stderr."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tests.cli_runner import run_cli
+from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command
+from tests.formulation.test_failed_runs import ROLL_UP
+from tests.formulation.test_hostile_inputs import STATIC, scene
+from tests.toml_text import dumps
+
+pytest.importorskip("dolfinx")
+
+ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+
+
+def _write(tmp_path, data, name="scene.toml"):
+    path = tmp_path / name
+    if isinstance(data, bytes):
+        path.write_bytes(data)
+    else:
+        path.write_text(dumps(data) if isinstance(data, dict) else data)
+    return path
+
+
+CASES = {
+    "scene-key": (lambda t: ["run", _write(t, scene(**{"at": [(("laminate", "base", "material"), ["base"])]}))],
+                  "laminate.base.material: must be a material name"),
+    "not-utf8": (lambda t: ["run", _write(t, dumps(STATIC).replace("small", "kleiner Träger").encode("latin-1"))], "not UTF-8 text"),
+    "memory": (lambda t: ["run", _write(t, scene(mesh={"nx": 10_000_000, "ny": 1}))], "elements need about"),
+    "out-is-a-file": (lambda t: ["run", _write(t, STATIC), "--out", _write(t, "x", "afile")], "exists and is not a directory"),
+    "petsc-option": (lambda t: ["run", _write(t, STATIC), "--petsc-options=-ksp_type foo"], "-ksp_type foo: Unable to find"),
+    "mesh-on-the-ranks": (lambda t: ["run", _write(t, scene(patches=[{**STATIC["patches"][0], "x": [0.13, 0.2]}]))],
+                          "patches[0].x: 0.13 is not on an element edge"),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_input_error_is_printed_once_and_every_rank_exits_2(name, tmp_path):
+    make, expected = CASES[name]
+    args = [*make(tmp_path), "--quiet"]
+    if "--out" not in args:
+        args += ["--out", tmp_path / "out"]
+    done = run_cli(args, prefix=mpirun_command(2) + ["-q"], env=ENV)
+    assert done.code == 2, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr and "Primary job" not in done.stderr
+    assert done.error_lines() == [done.error_lines()[0]] and done.error_lines()[0].startswith("error: ")
+    assert expected in done.error_lines()[0]
+    assert not (tmp_path / "out").exists()
+    loud = run_cli(args, prefix=mpirun_command(2), env=ENV)  # without -q: the launcher's banner, still one error line
+    assert loud.code == 2 and sum(ln.startswith("error: ") for ln in loud.error_lines()) == 1
+
+
+def test_two_ranks_replace_the_previous_runs_files_collectively(tmp_path):
+    """A serial run fills --out; a 2-rank run of another mesh replaces every file (the XDMF's .h5 reference
+    stays valid: both were written under their final basenames in the staging directory)."""
+    first, second = _write(tmp_path, STATIC, "a.toml"), _write(tmp_path, scene(mesh={"nx": 6, "ny": 2}), "b.toml")
+    out = tmp_path / "out"
+    assert run_cli(["run", first, "--out", out, "--quiet"], cpu_seconds=120).code == 0
+    done = run_cli(["run", second, "--out", out, "--quiet"], prefix=mpirun_command(2), env=ENV, cpu_seconds=120)
+    assert done.code == 0, done.stderr[-2000:]
+    names = sorted(p.name for p in out.iterdir())
+    assert names in (["plate.h5", "plate.xdmf", "result.json"], ["plate.bp", "plate.h5", "plate.xdmf", "result.json"])
+    result = json.loads((out / "result.json").read_text())
+    assert result["mesh"]["elements"] == 12 and result["mpi"]["ranks"] == 2
+    xdmf = (out / "plate.xdmf").read_text()
+    assert "plate.h5:/" in xdmf and str(tmp_path) not in xdmf and 'NumberOfElements="12"' in xdmf
+
+
+def test_stalled_roll_up_on_two_ranks_ends_like_serial(tmp_path):
+    path = _write(tmp_path, ROLL_UP)
+    runs = {}
+    for ranks in (1, 2):
+        out = tmp_path / f"out{ranks}"
+        prefix = mpirun_command(2) if ranks == 2 else ()
+        done = run_cli(["run", path, "--out", out, "--quiet"], prefix=prefix, env=ENV, cpu_seconds=300)
+        assert done.code == 1, done.stderr[-2000:]
+        assert sum(ln.startswith("error: ") for ln in done.error_lines()) == 1 and "floor" in done.stderr
+        runs[ranks] = json.loads((out / "result.json").read_text())
+    assert runs[2]["solver"]["newton_iterations"] == runs[1]["solver"]["newton_iterations"]
+    assert runs[2]["solver"]["message"] == runs[1]["solver"]["message"]

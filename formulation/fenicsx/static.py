@@ -3,11 +3,13 @@
 The stepping is formulation.algorithms.stepping (shared with the direct back end): forces and
 actuator voltages ramp with lam; secant predictor from the last two converged states; on failure
 the increment is halved (at most max_cutbacks times in a row), after a success it doubles back,
-never past the nominal step.  SNES does the Newton iterations (newtonls with the basic line search:
-a full Newton step, the default backtracking stalls on these problems) with the shared stop test
-(formulation.algorithms.newton.StopTest) installed as SNES's convergence test: |du.R| <= tolerance
-* max(e0, e_floor), or the residual at its round-off floor with a stagnating energy norm, so both
-back ends stop at the same iterate.
+never past the nominal step, never below its floor.  SNES does the Newton iterations (newtonls with
+the basic line search: a full Newton step, PETSc's backtracking on |R| stalls on these problems) with
+the shared stop test (formulation.algorithms.newton.StopTest) installed as SNES's convergence test:
+|du.R| <= tolerance * max(e0, e_floor), or the residual at its round-off floor with a stagnating
+energy norm, so both back ends stop at the same iterate.  The same callback applies the shared line
+search on the potential (formulation.algorithms.linesearch) to a step that is not the last: when the
+full step blows the potential up, SNES's iterate and residual are replaced by the shortened step's.
 """
 
 from __future__ import annotations
@@ -196,7 +198,8 @@ class NewtonSolver:
         db = PETSc.Options()
         for key, val in self.options.items():
             db[OPTIONS_PREFIX + key] = val
-        self.snes.setFunction(self._residual, problem.new_residual_vector())
+        self.F = problem.new_residual_vector()  # SNES's residual vector (SNESSetFunction keeps it)
+        self.snes.setFunction(self._residual, self.F)
         self.snes.setJacobian(self._tangent, self.K)
         self.snes.setFromOptions()
         self.snes.setConvergenceTest(self._converged)
@@ -279,9 +282,8 @@ class NewtonSolver:
         if alpha != 1.0:
             x_prev.copy(x)
             x.axpy(-alpha, y)
-            F = snes.getFunction()[0]
-            self._residual(snes, x, F)
-            fnorm = F.norm()
+            self._residual(snes, x, self.F)
+            fnorm = self.F.norm()
             self.line_searches += 1
             if self.log:
                 self.log(f"    line search: step length {alpha:.3g} (the full step raises the potential)")

@@ -357,6 +357,7 @@ def parse_scene(data, path=""):
     analysis = _analysis(data.get("analysis", {}))
     _check_histories(analysis, patches, point_loads, histories, materials, base)
     outputs = _outputs(data.get("outputs", {}), L, W)
+    _check_stack_resolution(base, patches)
     _check_supported_and_loaded(supports, point_loads, patches)
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
@@ -497,6 +498,23 @@ def _outputs(tab, L, W):
         names.add(name)
         outputs.append(OutputPoint(name, _point_on_plate(pt, "at", where, L, W)))
     return outputs
+
+
+#: the thinnest layer of a stack, relative to the stack's thickness, whose place z0 < z1 double precision resolves
+MIN_LAYER_FRACTION = 1e-9
+
+
+def _check_stack_resolution(base, patches):
+    """Every layer is thicker than MIN_LAYER_FRACTION of the thickest stack it can be part of (its patch's side
+    stacks on the base, a bound on any overlap's): its z0 < z1 and its field V / h stay resolved."""
+    for i, p in enumerate(patches):
+        total = base.thickness + sum(lay.thickness for lay in p.top + p.bottom)
+        for side in ("top", "bottom"):
+            for k, lay in enumerate(getattr(p, side)):
+                if lay.thickness < MIN_LAYER_FRACTION * total:
+                    where = f"patches[{i}].{side}" + (f"[{k}]" if len(getattr(p, side)) > 1 else "")
+                    raise SceneError(f"{where}.thickness: {lay.thickness:g} m is below {MIN_LAYER_FRACTION:g} of its stack's "
+                                     f"{total:g} m (laminate.base.thickness {base.thickness:g} m); the layer cannot be resolved")
 
 
 def _check_supported_and_loaded(supports, point_loads, patches):

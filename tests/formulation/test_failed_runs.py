@@ -11,6 +11,7 @@ import re
 import pytest
 
 from tests.cli_runner import run_cli
+from tests.formulation.test_hostile_inputs import scene
 from tests.toml_text import dumps
 
 #: a bimorph strip (nu = 0, top +V, bottom -V: a pure moment, curvature 0.048 1/m per volt) driven to 1000 full
@@ -33,26 +34,31 @@ ROLL_UP = {
 FIELDS = {"direct": {"plate.vtu"}, "fenicsx": {"plate.xdmf", "plate.h5"}}
 
 
-@pytest.mark.parametrize("backend", ["direct", "fenicsx"])
-def test_stalled_roll_up_ends_at_the_floor_with_its_converged_steps(backend, tmp_path):
-    path, out = tmp_path / "rollup.toml", tmp_path / "out"
-    path.write_text(dumps(ROLL_UP))
+def run_failing(data, backend, tmp_path):
+    """``ancf-plate run`` of a scene that must fail: exit 1, one error line, no traceback; (done, line, result.json)."""
+    path, out = tmp_path / "scene.toml", tmp_path / "out"
+    path.write_text(dumps(data))
     done = run_cli(["run", path, "--backend", backend, "--out", out, "--quiet"], cpu_seconds=120)
     assert done.code == 1, done.stderr[-2000:]
     assert "Traceback" not in done.stderr
-    (line,) = [ln for ln in done.error_lines() if ln.startswith("error:")]
+    (line,) = done.error_lines()
+    return done, line, json.loads((out / "result.json").read_text())
+
+
+@pytest.mark.parametrize("backend", ["direct", "fenicsx"])
+def test_stalled_roll_up_ends_at_the_floor_with_its_converged_steps(backend, tmp_path):
+    _, line, result = run_failing(ROLL_UP, backend, tmp_path)
     failed = float(re.search(r"failed at load factor (\d\.\d+)", line).group(1))
     last = float(re.search(r"last converged load factor (\d\.\d+)", line).group(1))
     floor = 1.0 / (10 * 2**12)
     assert "floor" in line and failed == pytest.approx(last + floor, abs=2e-6)
-    result = json.loads((out / "result.json").read_text())
     solver, steps = result["solver"], result["steps"]
     assert not solver["converged"] and solver["message"] == line[len("error: "):]
     assert len(steps) == solver["load_steps"] > 10
     lams = [s["load_factor"] for s in steps]
     assert lams == sorted(lams) and lams[-1] == pytest.approx(last, abs=1e-6) and lams[-1] < 0.5
     assert min(b - a for a, b in zip(lams[:-1], lams[1:], strict=True)) >= floor * (1 - 1e-9)  # never below the floor
-    assert FIELDS[backend] <= {p.name for p in out.iterdir()}  # the last converged state's fields are saved
+    assert FIELDS[backend] <= {p.name for p in (tmp_path / "out").iterdir()}  # the last converged state's fields are saved
 
 
 DYNAMIC = {
@@ -72,15 +78,22 @@ DYNAMIC = {
 
 @pytest.mark.parametrize("backend", ["direct", "fenicsx"])
 def test_dynamic_run_whose_initial_static_state_fails_writes_result_json(backend, tmp_path):
-    path, out = tmp_path / "dyn.toml", tmp_path / "out"
-    path.write_text(dumps(DYNAMIC))
-    done = run_cli(["run", path, "--backend", backend, "--out", out, "--quiet"], cpu_seconds=120)
-    assert done.code == 1, done.stderr[-2000:]
-    assert "Traceback" not in done.stderr
-    (line,) = done.error_lines()
+    done, line, result = run_failing(DYNAMIC, backend, tmp_path)
+    out = tmp_path / "out"
     assert line.startswith("error: initial static state: static solve: Newton failed at load factor 1.000000")
-    result = json.loads((out / "result.json").read_text())
     assert not result["solver"]["converged"] and result["solver"]["message"].startswith("initial static state:")
     assert result["history"] == [] and result["solver"]["time_steps"] == 0
     assert {p.name for p in out.iterdir()} == {"result.json"}  # no time step, no field file
     assert f"wrote result.json in {out}" in done.stdout  # the files this run wrote, no other
+
+
+@pytest.mark.parametrize("backend", ["direct", "fenicsx"])
+@pytest.mark.parametrize("key", ["force", "voltage"])
+def test_absurd_but_finite_loads_end_with_a_clean_failure(key, backend, tmp_path):
+    """1e30 N or 1e30 V (the largest magnitude a scene takes) on a 0.3 m strip: the arithmetic stays finite
+    or Newton reports a non-finite value; the run ends with exit 1 and result.json, not a traceback."""
+    path = ("loads", "point", 0, "force") if key == "force" else ("patches", 0, "top", "voltage")
+    data = scene(at=[(path, [0.0, 0.0, 1e30] if key == "force" else 1e30)])
+    _, line, result = run_failing(data, backend, tmp_path)
+    assert line.startswith("error: static solve: Newton failed at load factor")
+    assert not result["solver"]["converged"]

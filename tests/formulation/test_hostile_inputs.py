@@ -104,6 +104,8 @@ SCENES = [
     ("snap-points-string", scene(mesh={"mesher": "gmsh", "size": 0.05, "snap_points": "yes"}), r"mesh\.snap_points: must be true or false"),
     # ---- finite but absurd numbers; non-finite numbers
     ("thickness-1e200", scene(**at((("laminate", "base", "thickness"), 1e200))), r"laminate\.base\.thickness: must be at most 1e\+30"),
+    ("base-1e29-layer-3e-4", scene(**at((("laminate", "base", "thickness"), 1e29))),
+     r"patches\[0\]\.top\.thickness: 0\.0003 m is below 1e-09 of its stack's 1e\+29 m"),
     ("youngs-1e300", scene(**at((("materials", "base", "youngs_modulus"), 1e300))), r"materials\.base\.youngs_modulus: must be at most"),
     ("length-1e40", scene(plate={"length": 1e40, "width": 0.1}), r"plate\.length: must be at most"),
     ("force-1e308", scene(**at((("loads", "point", 0, "force"), [0.0, 0.0, 1e308]))), r"loads\.point\[0\]\.force\[2\]: must be at most"),

@@ -22,8 +22,9 @@ Newton step of these large-rotation problems often raises Pi (11 of the 65 non-f
 1, by up to 2 500 |R.du|) and still converges fastest; shortening it costs iterations every time.
 With RISE_SLOPES = 1e6 no paper case, elastica or roll-up of the verification report engages it.
 
-The back ends call :func:`step_length` with their own energy evaluation, so both take the same
-iterates (formulation.fenicsx.static, verification.direct.static).
+The back ends call :func:`step_length` with their own energy evaluation (formulation.fenicsx.static,
+verification.direct.static), so both take the same iterates, to the ~1e-8 to which their potentials
+agree (tests/formulation/fenicsx/test_line_search_backends.py, with backtracking on every rise).
 """
 
 from __future__ import annotations

@@ -289,3 +289,26 @@ def test_direct_backend_under_mpi_is_refused(tmp_path):
 def test_max_memory_option(limit, pattern, tmp_path):
     out = tmp_path / "out"
     _check_refused(run_cli(["run", _good_scene(tmp_path), "--out", out, "--backend", "direct", "--max-memory", limit]), pattern, out)
+
+
+@pytest.mark.parametrize("where,pattern", [("under-a-file", r"-o: cannot write .*afile/mesh\.msh"),
+                                           ("proc", r"-o: cannot write /proc/ancf-plate-test/mesh\.msh"),
+                                           ("suffix", r"mesh\.txt: the gmsh file name must end in \.msh")])
+def test_bad_mesh_output_is_one_line(where, pattern, tmp_path):
+    (tmp_path / "afile").write_text("x")
+    target = {"under-a-file": tmp_path / "afile" / "mesh.msh", "proc": "/proc/ancf-plate-test/mesh.msh",
+              "suffix": tmp_path / "mesh.txt"}[where]
+    _check_refused(run_cli(["mesh", _good_scene(tmp_path), "-o", target], cpu_seconds=60), pattern)
+
+
+def test_check_prints_the_memory_estimate_and_builds_no_huge_mesh(tmp_path):
+    """3 million elements, below a limit of 1000 GB (--max-memory) but above the 200 000 elements that check
+    builds: the estimate of meshes/estimate.py is printed (fenicsx: 100 MB + 96 kB per element = 268 GB)."""
+    path = tmp_path / "scene.toml"
+    path.write_text(dumps(scene(mesh={"nx": 3000, "ny": 1000})))
+    done = run_cli(["check", path, "--max-memory", "1000"])
+    assert done.code == 0, done.stderr
+    assert "3000000 elements (not built" in done.stdout
+    fenicsx_gb = (100 * (1 << 20) + 96_000 * 3_000_000) / (1 << 30)
+    assert f"memory estimate: {fenicsx_gb:.3g} GB (fenicsx" in done.stdout
+    assert done.max_rss < GB

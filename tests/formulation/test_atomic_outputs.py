@@ -85,7 +85,8 @@ def test_sigkill_at_every_write_step_leaves_one_runs_complete_files(backend, tmp
         refs[name] = tmp_path / f"ref{name}"
         done = _harness(0, refs[name], ["run", scenes[name], "--backend", backend, "--out", refs[name], "--quiet"])
         assert done.returncode == 0, done.stderr
-    assert all((refs["A"] / n).stat().st_size != (refs["B"] / n).stat().st_size for n in _files(refs["A"]))  # tell A from B
+    fields = [n for n in _files(refs["A"]) if n != "result.json"]  # result.json tells its run by its element count
+    assert all((refs["A"] / n).stat().st_size != (refs["B"] / n).stat().st_size for n in fields)  # tell A from B
     steps = int(done.stderr.strip().splitlines()[-1].split()[-1])
     assert steps >= 6  # the staged writes, the removal of A's files, the renames
     out = tmp_path / "out"

@@ -57,6 +57,11 @@ def _owner(name, path, refs):
     if name == "result.json":
         data = json.loads(path.read_text())  # complete: it parses
         return {3: "A", 24: "B"}[data["mesh"]["elements"]]
+    if path.is_dir():  # plate.bp (ADIOS2, dolfinx with VTX): the same files of the same sizes as one reference
+        for run, ref in refs.items():
+            if _listing(path) == _listing(ref / name):
+                return run
+        raise AssertionError(f"{name}: partially written or foreign ({_listing(path)})")
     data = path.read_bytes()
     for run, ref in refs.items():
         expected = (ref / name).read_bytes()
@@ -66,6 +71,14 @@ def _owner(name, path, refs):
         elif data == expected:
             return run
     raise AssertionError(f"{name}: partially written or foreign ({len(data)} bytes)")
+
+
+def _listing(directory):
+    return sorted((str(p.relative_to(directory)), p.stat().st_size) for p in directory.rglob("*") if p.is_file())
+
+
+def _size(path):
+    return sum(size for _, size in _listing(path)) if path.is_dir() else path.stat().st_size
 
 
 def _check_consistent(out, refs):
@@ -86,7 +99,7 @@ def test_sigkill_at_every_write_step_leaves_one_runs_complete_files(backend, tmp
         done = _harness(0, refs[name], ["run", scenes[name], "--backend", backend, "--out", refs[name], "--quiet"])
         assert done.returncode == 0, done.stderr
     fields = [n for n in _files(refs["A"]) if n != "result.json"]  # result.json tells its run by its element count
-    assert all((refs["A"] / n).stat().st_size != (refs["B"] / n).stat().st_size for n in fields)  # tell A from B
+    assert all(_size(refs["A"] / n) != _size(refs["B"] / n) for n in fields)  # tell A from B
     steps = int(done.stderr.strip().splitlines()[-1].split()[-1])
     assert steps >= 6  # the staged writes, the removal of A's files, the renames
     out = tmp_path / "out"

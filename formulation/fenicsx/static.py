@@ -3,11 +3,13 @@
 The stepping is formulation.algorithms.stepping (shared with the direct back end): forces and
 actuator voltages ramp with lam; secant predictor from the last two converged states; on failure
 the increment is halved (at most max_cutbacks times in a row), after a success it doubles back,
-never past the nominal step.  SNES does the Newton iterations (newtonls with the basic line search:
-a full Newton step, the default backtracking stalls on these problems) with the shared stop test
-(formulation.algorithms.newton.StopTest) installed as SNES's convergence test: |du.R| <= tolerance
-* max(e0, e_floor), or the residual at its round-off floor with a stagnating energy norm, so both
-back ends stop at the same iterate.
+never past the nominal step, never below its floor.  SNES does the Newton iterations (newtonls with
+the basic line search: a full Newton step, PETSc's backtracking on |R| stalls on these problems) with
+the shared stop test (formulation.algorithms.newton.StopTest) installed as SNES's convergence test:
+|du.R| <= tolerance * max(e0, e_floor), or the residual at its round-off floor with a stagnating
+energy norm, so both back ends stop at the same iterate.  The same callback applies the shared line
+search on the potential (formulation.algorithms.linesearch) to a step that is not the last: when the
+full step blows the potential up, SNES's iterate and residual are replaced by the shortened step's.
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
 from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
+from formulation.physics.scene import SceneError
 
 REASON = PETSc.SNES.ConvergedReason
 OPTIONS_PREFIX = "ancf_"
@@ -96,6 +100,58 @@ def snes_options(comm, settings, petsc_options=None):
     return opts
 
 
+CHECK_PREFIX = "ancf_check_"
+
+
+def check_petsc_options(comm, settings, petsc_options):
+    """Refuse what PETSc cannot use in ``petsc_options`` before anything is built: a SceneError naming the option.
+
+    A SNES with the run's options (formulation.fenicsx.static.snes_options) is set up on a 2 x 2 identity
+    (types, and the factorization package, are looked up then), on this process alone."""
+    if not petsc_options:
+        return
+    try:
+        opts = snes_options(comm, settings, petsc_options)
+    except ValueError as exc:
+        raise SceneError(f"--petsc-options: {exc}") from None
+    db = PETSc.Options()
+    for key, val in opts.items():
+        db[CHECK_PREFIX + key] = val
+    snes, A = PETSc.SNES().create(PETSc.COMM_SELF), PETSc.Mat().createAIJ((2, 2), nnz=1, comm=PETSc.COMM_SELF)
+    try:
+        _identity(A)
+        snes.setOptionsPrefix(CHECK_PREFIX)
+        snes.setFromOptions()
+        ksp = snes.getKSP()
+        ksp.setFromOptions()
+        ksp.setOperators(A)
+        ksp.setUp()
+    except PETSc.Error as exc:
+        raise SceneError(petsc_refusal(exc, petsc_options)) from None
+    finally:
+        for key in opts:
+            db.delValue(CHECK_PREFIX + key)
+        snes.destroy()
+        A.destroy()
+
+
+def _identity(A):
+    for i in range(A.getSize()[0]):
+        A.setValue(i, i, 1.0)
+    A.assemble()
+
+
+def petsc_refusal(exc, petsc_options):
+    """One line: the user option PETSc refused (the first whose value it names) and PETSc's reason."""
+    lines = [ln.split("] ", 1)[-1].strip() for ln in str(exc).splitlines() if ln.strip()]
+    reason = lines[-1] if lines else str(exc)
+    for key, val in petsc_options.items():
+        if val and str(val) in reason:
+            return f"--petsc-options: -{key.lstrip('-')} {val}: {reason}"
+    given = " ".join(f"-{k.lstrip('-')} {v}".strip() for k, v in petsc_options.items())
+    return f"--petsc-options: PETSc refused '{given}': {reason}"
+
+
 def mark_symmetric(A):
     """Tell PETSc that A is and stays symmetric (a Hessian): its Cholesky (LDL^T) factorizations need it."""
     A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
@@ -130,6 +186,8 @@ class NewtonSolver:
         comm = problem.comm
         self.lam = 0.0
         self.stop = StopTest(settings.tolerance)
+        self.search = linesearch.applies(problem.num_phi)  # formulation.algorithms.linesearch
+        self.pi, self.line_searches = None, 0
         self.calls = 0.0  # seconds in residual/tangent callbacks
         self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
         self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
@@ -140,7 +198,8 @@ class NewtonSolver:
         db = PETSc.Options()
         for key, val in self.options.items():
             db[OPTIONS_PREFIX + key] = val
-        self.snes.setFunction(self._residual, problem.new_residual_vector())
+        self.F = problem.new_residual_vector()  # SNES's residual vector (SNESSetFunction keeps it)
+        self.snes.setFunction(self._residual, self.F)
         self.snes.setJacobian(self._tangent, self.K)
         self.snes.setFromOptions()
         self.snes.setConvergenceTest(self._converged)
@@ -174,10 +233,13 @@ class NewtonSolver:
 
     def _converged(self, snes, it, norms):
         fnorm = norms[2]
-        if not np.isfinite(fnorm):
-            return REASON.DIVERGED_FNORM_NAN
         if it == 0:
+            self.pi = self._energy(snes.getSolution()) if self.search else None
+            if not np.isfinite(fnorm):
+                return REASON.DIVERGED_FNORM_NAN
             return REASON.CONVERGED_FNORM_ABS if fnorm == 0.0 else REASON.ITERATING
+        if not np.isfinite(fnorm) and not self.search:
+            return REASON.DIVERGED_FNORM_NAN
         energy = abs(snes.getSolutionUpdate().dot(self.R_prev))
         if not np.isfinite(energy):
             return REASON.DIVERGED_FNORM_NAN
@@ -187,9 +249,48 @@ class NewtonSolver:
         rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
         if self.stop.converged(energy, rmax, lambda: self._roundoff_floor(snes)):
             return REASON.CONVERGED_FNORM_RELATIVE
+        if self.search:
+            fnorm = self._line_search(snes, fnorm)
+            if not np.isfinite(fnorm):
+                return REASON.DIVERGED_FNORM_NAN
         if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
             return REASON.CONVERGED_FNORM_ABS
         return REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
+
+    def _energy(self, x):
+        t0 = time.perf_counter()
+        value = float(self.problem.energy(x, self.lam))
+        self.calls += time.perf_counter() - t0
+        return value
+
+    def _line_search(self, snes, fnorm):
+        """The shared step length (formulation.algorithms.linesearch) of SNES's full step x = x_prev - Y:
+        x and SNES's residual are replaced when it is shorter.  Returns the norm of the residual at x."""
+        x, y = snes.getSolution(), snes.getSolutionUpdate()
+        pi1 = self._energy(x)
+        x_prev = x.copy()
+        x_prev.axpy(1.0, y)
+        trial, last = x.duplicate(), {}
+
+        def energy_at(alpha):
+            x_prev.copy(trial)
+            trial.axpy(-alpha, y)
+            last[alpha] = self._energy(trial)
+            return last[alpha]
+
+        alpha, _ = linesearch.step_length(energy_at, self.pi, pi1, -y.dot(self.R_prev))
+        if alpha != 1.0:
+            x_prev.copy(x)
+            x.axpy(-alpha, y)
+            self._residual(snes, x, self.F)
+            fnorm = self.F.norm()
+            self.line_searches += 1
+            if self.log:
+                self.log(f"    line search: step length {alpha:.3g} (the full step raises the potential)")
+        self.pi = last[alpha] if alpha != 1.0 else pi1
+        for v in (x_prev, trial):
+            v.destroy()
+        return fnorm
 
     # ------------------------------------------------------------------ one load step
     def solve(self, x, lam):
@@ -241,6 +342,7 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
             its, rnorm = newton.solve(x, lam)
         finally:
             res.timing["linear_solve"] += newton.linear_time
+            res.line_searches = newton.line_searches
         return x.getArray().copy(), its, rnorm
 
     def on_step(lam, u, its, rnorm):

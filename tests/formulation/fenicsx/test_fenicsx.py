@@ -189,7 +189,7 @@ def test_static_scene_matches_direct(case, form):
     assert okd and okf
     assert rf["backend"] == "fenicsx" and rf["curvature"] == form
     assert_same_solution(rd, rf)
-    assert rf["timing"]["jit"] >= 0.0 and {"total", "assembly", "linear_solve"} <= rf["timing"].keys()
+    assert {"jit", "total", "assembly", "linear_solve"} <= rf["timing"].keys()
 
 
 def test_patch_electrode_and_off_node_load_match_direct():

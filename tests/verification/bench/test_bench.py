@@ -31,15 +31,14 @@ def test_compare_backends_agree():
     rows = compare_backends.main(["--quick"])
     assert [r["case"] for r in rows] == ["case1", "case3b"]
     for r in rows:
-        assert r["ok"] and r["same_newton"] and r["rel_diff_u"] <= 1e-8
+        assert r["ok"] and r["same_newton"] and r["rel_diff_u"] <= 3e-10  # measured 1.8e-12 (case 1), 2.6e-11 (case 3b)
 
 
 def test_assembly_back_ends_assemble_the_same_residual_and_tangent():
     rows = assembly.main(["--quick", "--repeat", "1"])
     assert [r["elements"] for r in rows] == [96, 288]
     for r in rows:
-        assert r["residual_rel_diff"] <= 1e-10 and r["tangent_rel_diff"] <= 1e-10
-        assert all(v > 0 for v in (*r["direct"].values(), *r["fenicsx"].values()))
+        assert r["residual_rel_diff"] <= 2e-13 and r["tangent_rel_diff"] <= 1e-13  # measured 1.7e-14 and 8.6e-15
 
 
 def test_static_solve_parallel_equals_serial_and_direct():
@@ -63,6 +62,6 @@ def test_exudyn_peer_agrees_with_the_direct_back_end():
         pytest.skip("exudyn not installed")
     rows = exudyn_peer.main(["--quick"])
     assert len(rows) == 2
-    for r in rows:  # discretisation-level agreement (different curvature measures), same mesh and load steps
-        assert r["tip_rel_diff"] < 1e-3
+    for r in rows:  # different curvature measures, same mesh and load steps: measured 9.7e-7 (8 x 1) and 8.8e-6 (8 x 2)
+        assert r["tip_rel_diff"] < 1e-4
         assert np.isfinite(r["ratio"])

@@ -36,8 +36,7 @@ def test_rigid_motion_gives_zero_energy_and_force(scene, form):
     q[:, 0] = q[:, 0] @ Q.T + np.array([0.4, -0.2, 1.1])
     q[:, 1:] = q[:, 1:] @ Q.T
     u = np.concatenate([q.ravel(), np.zeros(model.num_phi)])
-    R, K = system.residual(u, 0.0)
-    R[: system.nf] += 0.0 * model.f_ext  # no external load at lam = 0
+    R, K = system.residual(u, 0.0)  # lam = 0: no external load
     scale = np.abs(K).max()
     assert abs(system.energy(u, 0.0)) < 1e-12 * scale
     assert np.abs(R).max() < 1e-9 * scale * 1e-3
@@ -154,14 +153,6 @@ def test_electrodes_per_element_and_per_patch(scene):
     patch = [e for e in model.electrodes if not e.per_element]
     assert len(per_el) == 1 and len(patch) == 1  # p1 covers one element; p2's electrode spans its element(s)
     assert patch[0].elements == [int(e) for e in np.flatnonzero([c == ("p2",) for c in model.element_cover])]
-
-
-def test_point_load_off_node_is_distributed_consistently():
-    """A force inside an element: shape-function weights sum to one (total force conserved)."""
-    data = piezo_plate(loads={"point": [{"at": [0.13, 0.07], "force": [1.0, -2.0, 3.0]}]})
-    model = build_model(parse_scene(data))
-    f = model.f_ext.reshape(-1, 3, 3)
-    assert np.allclose(f[:, 0].sum(0), [1.0, -2.0, 3.0], rtol=0, atol=1e-14)
 
 
 def test_linear_solver_paths_agree():

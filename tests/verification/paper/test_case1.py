@@ -16,7 +16,9 @@ def test_case1_exact_within_2_percent_of_abaqus(case1_tips):
 
 
 def test_case1_simplified_within_half_percent_of_exact(case1_tips):
-    assert abs(case1_tips["simplified"] - case1_tips["exact"]) <= 0.005 * abs(case1_tips["exact"])
+    """The paper: the two forms agree (within 0.5 %).  Measured 7.9e-7 relative (the membrane strain of this
+    strip stays below 1e-3, where |n|^-3 and |n|^-1 differ by 2 eps): held to 10x that."""
+    assert abs(case1_tips["simplified"] - case1_tips["exact"]) <= 8e-6 * abs(case1_tips["exact"])
 
 
 def test_case1_linear_curvature_deflects_more(case1_tips):

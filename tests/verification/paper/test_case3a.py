@@ -14,10 +14,10 @@ def test_case3a_signs_follow_the_field_convention():
 
 
 def test_case3a_small_voltage_is_linear_and_curvature_forms_agree():
-    """At 1 V the response is linear: exact and linear curvature forms agree to 1e-3."""
+    """At 1 V the response is linear: exact and linear curvature forms agree (measured 5.0e-8 relative)."""
     patches = [{"name": "p", "x": [0.1, 0.2], "y": [0.1, 0.3],
                 "top": {"material": "pzt", "thickness": 0.5e-3, "role": "actuator", "voltage": 1.0},
                 "bottom": {"material": "pzt", "thickness": 0.5e-3, "role": "sensor"}}]
     uz = {form: solve(load_scene(case3a.SCENE, {"patches": patches, "analysis": {"load_steps": 1, "curvature": form}}))
           ["steps"][-1]["points"][1]["displacement"][2] for form in ("exact", "linear")}
-    assert abs(uz["exact"] - uz["linear"]) <= 1e-3 * abs(uz["exact"])
+    assert abs(uz["exact"] - uz["linear"]) <= 5e-7 * abs(uz["exact"])

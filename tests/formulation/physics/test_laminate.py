@@ -76,6 +76,20 @@ def test_three_layer_unsymmetric_stack():
     assert np.array_equal(n2, -n) and np.array_equal(m2, -m) and w2 == w and flipped.sensors[0].c == -slot.c
 
 
+def test_actuators_are_grouped_by_their_voltage_history():
+    """Two actuators with their own histories: each history carries its own layer's resultants (dynamics scales them
+    separately); with the same history they add up."""
+    a1, a2 = dict(ACT, name="a1", history="h1"), dict(ACT, name="a2", thickness=0.1e-3, voltage=50.0, history="h2")
+    data = section_data(make_section(place_layers(BASE, [a1], [a2])), -1.0)
+    assert sorted(data.actuators) == ["h1", "h2"]
+    (n1, m1, w1), (n2, m2, w2) = data.actuators["h1"], data.actuators["h2"]
+    # a2 below the base: z_mid = -0.55 mm, n = e31 (-V) m = 300 m, w = -perm V^2 / (2 h) = -0.25
+    assert np.allclose([n1[0], m1[0], w1, n2[0], m2[0], w2], [600.0, 0.36, -0.5, 300.0, -0.165, -0.25], rtol=1e-13, atol=0)
+    same = section_data(make_section(place_layers(BASE, [a1], [dict(a2, history="h1")])), -1.0)
+    assert list(same.actuators) == ["h1"] and np.allclose(same.actuators["h1"][0], n1 + n2, rtol=1e-14, atol=0)
+    assert np.allclose(same.actuator_totals()[1], m1 + m2, rtol=1e-14, atol=0)
+
+
 def test_layers_stack_outward_innermost_first():
     """Two layers on each side: the second sits outside the first (top upward, bottom downward)."""
     t1, t2 = dict(ACT, name="t1", thickness=0.1e-3), dict(ACT, name="t2", thickness=0.3e-3)
@@ -131,9 +145,12 @@ def direct_values():
     centres = mesh.origin + 0.5 * np.stack([mesh.l, mesh.w], 1)
     got = [{"A": model.A[e], "B": model.B[e], "D": model.D[e], "n": model.n_act[e], "m": model.m_act[e], "w": model.w_act[e],
             "c": model.cs[e, 0], "z": model.zs[e, 0], "k": model.ks[e, 0]} for e in range(mesh.num_elements)]
-    v = np.zeros(36)
-    v[2::9] = 1.0  # a unit z translation: the value DOFs of r_z
-    mass = sum(v @ Me @ v for Me in element_mass(model))
+    Me = element_mass(model)
+    mass = []
+    for i in range(3):  # unit translations along x, y, z: the value DOFs of r_i
+        v = np.zeros(36)
+        v[i::9] = 1.0
+        mass.append(sum(v @ M @ v for M in Me))
     return centres, mesh.l * mesh.w, got, mass
 
 
@@ -163,21 +180,25 @@ def fenicsx_values():
     Md.assemble()
     M = Md.PtAP(problem.P)
     v, Mv = M.createVecRight(), M.createVecLeft()
-    arr = np.zeros(problem.n_local)
-    arr[2: 9 * problem.layout.n_vertices: 9] = 1.0  # a unit z translation: r_z of every vertex
-    v.setArray(arr)
-    M.mult(v, Mv)
-    return X.mean(axis=1), areas, got, v.dot(Mv)
+    mass = []
+    for i in range(3):  # unit translations along x, y, z: r_i of every vertex
+        arr = np.zeros(problem.n_local)
+        arr[i: 9 * problem.layout.n_vertices: 9] = 1.0
+        v.setArray(arr)
+        M.mult(v, Mv)
+        mass.append(v.dot(Mv))
+    return X.mean(axis=1), areas, got, mass
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_back_end_element_data_are_the_hand_values(backend):
     """Every element / cell carries its cover's constants (measured <= 5.8e-16 relative, both back ends); the mass
-    matrix gives a unit translation the mass sum rho_A area (measured 2.2e-16 direct, 3.3e-16 FEniCSx)."""
+    matrix gives a unit translation along x, y or z the mass sum rho_A area (measured 2.2e-16 direct, 3.3e-16 FEniCSx)."""
     centres, areas, got, mass = direct_values() if backend == "direct" else fenicsx_values()
     expected = expected_per_element(centres)
     for g, ref in zip(got, expected, strict=True):
         for key in ("A", "B", "D", "n", "m", "w", "c", "z", "k"):
             scale = {"B": np.abs(ref["A"]).max() * 1e-3, "D": np.abs(ref["A"]).max() * 1e-6}.get(key, np.abs(ref[key]).max())
             assert np.abs(np.asarray(g[key]) - ref[key]).max() <= 6e-15 * max(scale, 1e-300), key
-    assert mass == pytest.approx(sum(ref["rho"] * a for ref, a in zip(expected, areas, strict=True)), rel=4e-15)
+    total = sum(ref["rho"] * a for ref, a in zip(expected, areas, strict=True))
+    assert mass == pytest.approx([total] * 3, rel=4e-15)

@@ -8,7 +8,7 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: setup demo test lint bench verify clean
+.PHONY: setup demo test lint bench verify mutations clean
 setup:
 	@bash tools/setup.sh
 
@@ -37,6 +37,12 @@ bench: setup
 
 verify: setup
 	$(PY) -m verification --out reports
+
+# The mutation check (about 15 minutes): each deliberate bug of verification/mutations.py in a temporary
+# copy of the tree, one at a time, against the fast tests with Exudyn hidden; prints the score and the
+# survivors, writes reports/mutations.md.  Run it after any change to a physics part.
+mutations: setup
+	$(PY) -m verification.mutations
 
 clean:
 	rm -rf results .pytest_cache

@@ -55,10 +55,13 @@ def bimorph_by_hand(volt, e31=-10.0):
     return np.linalg.solve(system, [n_a, -m_a, 0.0])
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_bimorph_sensor_voltage_under_uniform_bending(backend):
+@pytest.mark.parametrize("backend", [*BACKENDS, "direct-numpy"])
+def test_bimorph_sensor_voltage_under_uniform_bending(backend, monkeypatch):
     """The last 4 of 16 elements (x >= 3 L / 4; the clamp's disturbance decays by ~3 per element): measured
-    1.5e-6 relative at most (both back ends)."""
+    1.5e-6 relative at most (both back ends, and the direct back end's NumPy kernel)."""
+    if backend == "direct-numpy":
+        monkeypatch.setenv("ANCF_KERNEL", "numpy")
+        backend = "direct"
     top = {"material": "pzt", "thickness": HP, "role": "actuator", "voltage": 1.0}
     bottom = {"material": "pzt", "thickness": HP, "role": "sensor"}
     patch = {"name": "piezo", "x": [0.0, L], "y": [0.0, W], "top": top, "bottom": bottom}

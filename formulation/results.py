@@ -22,6 +22,7 @@ import numpy as np
 from formulation.physics.scene import SceneError
 
 #: every file a run may write into --out (result.json is moved in last, and removed first)
+TRASH = ".old-"  # a previous run's output directory moved into the staging directory to be removed
 OUTPUT_FILES = ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv")
 STAGING_PREFIX = ".ancf-staging-"
 
@@ -112,10 +113,16 @@ class OutputDirectory:
         self._barrier()
         if self.rank == 0:
             for name in OUTPUT_FILES:
-                _remove(self.final / name)
-            staged = sorted(os.listdir(self.staging), key=lambda n: n == "result.json")
+                old = self.final / name
+                if old.is_dir() and not old.is_symlink():  # plate.bp: out of --out whole (one rename), then removed
+                    os.replace(old, self.staging / (TRASH + name))
+                else:
+                    _remove(old)
+            staged = sorted((n for n in os.listdir(self.staging) if not n.startswith(TRASH)), key=lambda n: n == "result.json")
             for name in staged:
                 os.replace(self.staging / name, self.final / name)
+            for name in os.listdir(self.staging):
+                _remove(self.staging / name)
             self.staging.rmdir()
         self.staging = None
         self._barrier()

@@ -74,7 +74,9 @@ def _owner(name, path, refs):
 
 
 def _listing(directory):
-    return sorted((str(p.relative_to(directory)), p.stat().st_size) for p in directory.rglob("*") if p.is_file())
+    """Files and sizes of an ADIOS2 directory; profiling.json (ADIOS2's own timings) by name only."""
+    return sorted((str(p.relative_to(directory)), None if p.name == "profiling.json" else p.stat().st_size)
+                  for p in directory.rglob("*") if p.is_file())
 
 
 def _size(path):

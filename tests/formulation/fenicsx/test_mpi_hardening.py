@@ -63,8 +63,9 @@ def test_input_error_is_printed_once_and_every_rank_exits_2(name, tmp_path):
     assert done.code == 2, done.stderr[-2000:]
     assert "Traceback" not in done.stderr and "Traceback" not in done.stdout
     assert not quiet or "Primary job" not in done.stderr
-    assert done.error_lines() == [done.error_lines()[0]] and done.error_lines()[0].startswith("error: ")
-    assert expected in done.error_lines()[0]
+    errors = [ln for ln in done.error_lines() if ln.startswith("error: ")]
+    assert len(errors) == 1 and expected in errors[0]
+    assert not quiet or done.error_lines() == errors  # with -q the one error line is all of stderr
     assert not (tmp_path / "out").exists()
     loud = run_cli(args, prefix=mpirun_command(2), env=ENV)  # without -q: the launcher's banner, still one error line
     assert loud.code == 2 and sum(ln.startswith("error: ") for ln in loud.error_lines()) == 1

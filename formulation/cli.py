@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 
 from formulation.physics.scene import SceneError, load_scene
@@ -118,6 +119,9 @@ def _parser():
     return parser
 
 
+ERROR_GRACE = 2.0  # s: how long ranks > 0 wait before exiting on an input error
+
+
 def mpi_size_and_rank():
     """(ranks, rank) of this process from the launcher's environment (Open MPI, MPICH, PMIx), without MPI."""
     for size, rank in (("OMPI_COMM_WORLD_SIZE", "OMPI_COMM_WORLD_RANK"), ("PMI_SIZE", "PMI_RANK"), ("PMIX_SIZE", "PMIX_RANK")):
@@ -198,8 +202,13 @@ def main(argv=None):
         print(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes; wrote {', '.join(map(str, paths))}")
         return 0
     except SceneError as exc:
-        if mpi_size_and_rank()[1] == 0:  # every rank finds the same input error: rank 0 says it, once
-            print(f"error: {exc}", file=sys.stderr)
+        ranks, rank = mpi_size_and_rank()
+        if rank == 0:  # every rank finds the same input error: rank 0 says it, once
+            print(f"error: {exc}", file=sys.stderr, flush=True)
+        elif ranks > 1:
+            # Open MPI 5 tears the job down at the first non-zero exit: if another rank exited first, rank 0's
+            # line could be lost (seen on Debian 13); the others leave last (no barrier: it could hang)
+            time.sleep(ERROR_GRACE)
         return 2
 
 

@@ -80,7 +80,7 @@ def _listing(directory):
 
 
 def _size(path):
-    return sum(size for _, size in _listing(path)) if path.is_dir() else path.stat().st_size
+    return sum(size or 0 for _, size in _listing(path)) if path.is_dir() else path.stat().st_size
 
 
 def _check_consistent(out, refs):

@@ -159,18 +159,9 @@ def check_cells(comm, corners, size):
         raise SceneError(f"mesh: {bad} cell(s) are not axis-aligned rectangles (the ANCF plate element needs them)")
 
 
-def _grid_lines(comm, values, tol):
-    """The sorted distinct values (within tol) over all ranks."""
-    mine = np.unique(np.round(values / tol)) * tol if len(values) else np.zeros(0)
-    allv = np.sort(np.concatenate(comm.allgather(mine)))
-    if not len(allv):
-        return allv
-    return allv[np.concatenate([[True], np.diff(allv) > 10 * tol])]
-
-
 def grid_ids(comm, centres, tol):
     """Grid id iy * nx + ix of every cell from its centre, and (nx, ny)."""
-    xs, ys = _grid_lines(comm, centres[:, 0], tol), _grid_lines(comm, centres[:, 1], tol)
+    xs, ys = _clusters(comm, centres[:, 0], tol), _clusters(comm, centres[:, 1], tol)  # each column's smallest centre
     ix = np.clip(np.searchsorted(xs, centres[:, 0] - 10 * tol), 0, len(xs) - 1)
     iy = np.clip(np.searchsorted(ys, centres[:, 1] - 10 * tol), 0, len(ys) - 1)
     return (iy * len(xs) + ix).astype(np.int64), (len(xs), len(ys))

@@ -33,14 +33,6 @@ from formulation.physics.scene import SceneError
 from formulation.physics.section_data import cover_data
 
 
-def _cell_blocks(func, ncells):
-    """Indices into func.x.array of each local cell's DG0 block (cell-major, then block)."""
-    V = func.function_space
-    bs = V.dofmap.index_map_bs
-    dofs = np.array([V.dofmap.cell_dofs(c)[0] for c in range(ncells)], dtype=np.int64)
-    return (bs * dofs[:, None] + np.arange(bs)).ravel()
-
-
 class PlateProblem:
     """One scene's discrete problem in dolfinx (statics; formulation.fenicsx.dynamic_problem adds inertia).
 
@@ -137,7 +129,7 @@ class PlateProblem:
         """Write (cells, block) values into a DG0 function."""
         idx = getattr(func, "_cell_idx", None)
         if idx is None:
-            idx = func._cell_idx = _cell_blocks(func, self.mesh.num_owned)
+            idx = func._cell_idx = dx.cell_dof_table(func.function_space, self.mesh.num_owned).ravel()
         func.x.array[idx] = np.asarray(values, dtype=float).ravel()
         func.x.scatter_forward()
 

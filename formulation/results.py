@@ -1,10 +1,10 @@
-"""Result files shared by the back ends: the output directory, result.json, VTU, CSV and XDMF writers.
+"""Result files shared by the back ends: the output directory, result.json and CSV (fields: formulation.fields).
 
 Every file of a run is written under its final name inside a fresh staging directory in ``--out``
 (:class:`OutputDirectory`), and moved into ``--out`` only when the run is over: first the previous
 run's output files are removed, then the new ones are renamed in, result.json last.  A run that is
 killed leaves no partially written file under a final name and never a mix of two runs' files
-(XDMF keeps its reference to the .h5 beside it: both move together under the same basenames).
+(a PVD collection keeps its relative references to its directory of grids: both move under their names).
 The shape of result.json is the contract between back ends and verification scripts.
 """
 
@@ -21,9 +21,10 @@ import numpy as np
 
 from formulation.physics.scene import SceneError
 
-#: every file a run may write into --out (result.json is moved in last, and removed first)
+#: every file a run may write into --out (result.json is moved in last, and removed first); plate.xdmf and
+#: plate.h5 are the field files of earlier versions, removed like the others
 TRASH = ".old-"  # a previous run's output directory moved into the staging directory to be removed
-OUTPUT_FILES = ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv")
+OUTPUT_FILES = ("result.json", "plate.vtu", "plate.pvd", "plate", "plate.bp", "plate.xdmf", "plate.h5", "history.csv")
 STAGING_PREFIX = ".ancf-staging-"
 
 
@@ -114,7 +115,7 @@ class OutputDirectory:
         if self.rank == 0:
             for name in OUTPUT_FILES:
                 old = self.final / name
-                if old.is_dir() and not old.is_symlink():  # plate.bp: out of --out whole (one rename), then removed
+                if old.is_dir() and not old.is_symlink():  # plate.bp, plate/: out of --out whole (one rename), then removed
                     os.replace(old, self.staging / (TRASH + name))
                 else:
                     _remove(old)
@@ -174,36 +175,12 @@ def write_json(path, data):
     atomic_write(path, write)
 
 
-def write_vtu(path, nodes, quads, point_data, cell_data):
-    """Plate mesh in the reference configuration with fields (warp by 'displacement' in ParaView)."""
-    import meshio
-
-    pts = np.column_stack([nodes, np.zeros(len(nodes))]) if nodes.shape[1] == 2 else nodes
-    mesh = meshio.Mesh(pts, [("quad", np.asarray(quads))], point_data=point_data,
-                       cell_data={k: [np.asarray(v)] for k, v in cell_data.items()})
-    atomic_write(path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu"))
-
-
 def write_csv(path, columns, rows):
     def write(tmp):
         with open(tmp, "w") as fh:
             fh.write(",".join(f'"{c}"' if "," in c else c for c in columns) + "\n")
             for row in rows:
                 fh.write(",".join(repr(float(v)) for v in row) + "\n")
-    atomic_write(path, write)
-
-
-def write_time_series(path, nodes, quads, frames):
-    """XDMF (inline XML data, no HDF5 needed) with one time step per frame (t, point_data, cell_data)."""
-    import meshio
-
-    pts = np.column_stack([nodes, np.zeros(len(nodes))])
-
-    def write(tmp):
-        with meshio.xdmf.TimeSeriesWriter(tmp, data_format="XML") as w:
-            w.write_points_cells(pts, [("quad", np.asarray(quads))])
-            for t, pdata, cdata in frames:
-                w.write_data(t, point_data=pdata, cell_data={k: [np.asarray(v)] for k, v in cdata.items()})
     atomic_write(path, write)
 
 

@@ -46,6 +46,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: the fast tests, in order of increasing cost (seconds each, ~30 s together on the reference machine)
 FAST_TESTS = (
     "tests/formulation/physics/test_histories.py",
+    "tests/formulation/test_fields.py",
     "tests/formulation/physics/test_laminate.py",
     "tests/formulation/algorithms/test_generalized_alpha.py",
     "tests/verification/analytic/test_point_loads.py",

@@ -18,7 +18,7 @@ from petsc4py import PETSc
 
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx import ufl_plate as up
-from formulation.fenicsx.output import write_time_series
+from formulation.fenicsx.output import local_state, write_time_series
 from formulation.results import dynamic_result_dict, history_entry
 
 
@@ -137,7 +137,7 @@ class DynamicProblem:
         p = self.problem
         rec = {"t": t, **self.energies(u, v), "points": p.point_displacements(u, [q.at for q in self.scene.outputs]),
                "sensor_voltages": p.sensor_voltages(u)}
-        rec["fields"] = p.local_fields(u)
+        rec["fields"] = local_state(p, u)
         return rec
 
 
@@ -150,7 +150,6 @@ def dynamic_result_of(scene, res, timing):
     return dynamic_result_dict(scene, "fenicsx", problem, problem.nf, history, res, timing, extra)
 
 
-def write_dynamic_fields(path, res):
-    """XDMF time series: displacement per vertex, sensor voltage per cell, one grid per recorded time."""
-    problem = res.problem
-    write_time_series(problem, path, [(rec["t"], rec["fields"]) for rec in res.records])
+def write_dynamic_fields(out_dir, res):
+    """plate.pvd + plate/ in ``out_dir``: one grid per recorded time (formulation.fenicsx.output)."""
+    write_time_series(res.problem, out_dir, [(rec["t"], rec["fields"]) for rec in res.records])

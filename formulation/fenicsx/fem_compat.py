@@ -12,7 +12,7 @@ this module branches on a version: it asks for elements, spaces, meshes, forms a
     forms      compile_form, expression_at, eval_expression, interpolation_points (option names
                jit_params / jit_options, form_compiler_params / form_compiler_options)
     basix      quadrature, tabulate_legendre; the basix 0.5.1 custom-element signature patch
-    output     write_fields (XDMFFile always, VTXWriter where ADIOS2 exists), has_vtx
+    output     write_vtx (VTXWriter where ADIOS2 exists, dolfinx 0.9), has_vtx
 Function values are read and written through ``u.x.array`` (the same in both), PETSc vectors and
 matrices through petsc4py directly, so they need no shim.
 """
@@ -279,20 +279,10 @@ def has_vtx():
     return hasattr(dolfinx.io, "VTXWriter")
 
 
-def write_fields(comm, path, mesh, point_functions, cell_functions):
-    """Write P1 point fields and DG0 cell fields: XDMF always (ParaView), VTX (.bp) where ADIOS2 exists.
-
-    Returns the list of files written.
-    """
-    path = Path(path)
-    written = []
-    with dolfinx.io.XDMFFile(comm, str(path.with_suffix(".xdmf")), "w") as xdmf:
-        xdmf.write_mesh(mesh)
-        for f in list(point_functions) + list(cell_functions):
-            xdmf.write_function(f, 0.0)
-    written.append(path.with_suffix(".xdmf"))
-    if has_vtx() and point_functions:
-        with dolfinx.io.VTXWriter(comm, str(path.with_suffix(".bp")), list(point_functions)) as vtx:
-            vtx.write(0.0)
-        written.append(path.with_suffix(".bp"))
-    return written
+def write_vtx(comm, path, functions):
+    """``path`` (.bp, ADIOS2 VTX) of P1 functions at time 0 where dolfinx has VTXWriter (0.9); the files written."""
+    if not has_vtx():
+        return []
+    with dolfinx.io.VTXWriter(comm, str(path), list(functions)) as vtx:
+        vtx.write(0.0)
+    return [Path(path)]

@@ -1,73 +1,130 @@
-"""Field files of the FEniCSx back end.
+"""Field files of the FEniCSx back end, through the one writer of both back ends (formulation.fields).
 
-Statics: ``plate.xdmf`` (+ ``.h5``) written collectively by dolfinx (P1 displacement, DG0 sensor
-voltages; ``plate.bp`` too where ADIOS2 exists).  Dynamics: one XDMF time series with one grid (and
-every field) per recorded time, the same file layout as the direct back end's
-(formulation.results.write_time_series): rank 0 gathers the vertices by their global index and the
-cells in grid-id order, so cell data index = element id of result.json.
+The state is gathered to rank 0 (no .pvtu pieces): every rank sends its owned vertices (global
+index, coordinates, their 9 coordinates [r, r_x, r_y], the unknowns of formulation.fenicsx.dofs)
+and its owned cells (grid id, the global indices of their four vertices in paper order 1 (x0, y0),
+2 (x1, y0), 3 (x1, y1), 4 (x0, y1) read from the cell's coordinates, patch cover, first sensor slot).
+Rank 0 orders the cells by grid id (= element id of result.json), samples the cubic field finer
+than the cells (formulation.physics.sampling) and writes ``plate.vtu`` (statics) or ``plate.pvd``
+with one grid per recorded time (dynamics).  Where dolfinx has ADIOS2's VTXWriter (0.9) statics also
+writes ``plate.bp``, the displacement in P1 on the cells (collectively, dolfinx's own layout).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
-from formulation.results import write_time_series as write_series_file
-
-#: basix vertex order (0,0),(1,0),(0,1),(1,1) -> VTK/XDMF quadrilateral (counter-clockwise)
-BASIX_TO_VTK = (0, 1, 3, 2)
+from formulation.fields import Grid, write_grid, write_series
+from formulation.physics.sampling import sample_plate
 
 
-def write_static_fields(problem, u, out):
-    """plate.xdmf (+ .h5, + .bp with ADIOS2) of the state u."""
-    problem.set_state(u, 1.0)
-    disp = problem.displacement_p1()
-    return fc.write_fields(problem.comm, Path(out) / "plate", problem.dmesh, [disp], problem.sensor_fields())
+@dataclass
+class GatheredPlate:
+    """Rank 0's whole mesh: element order = grid id."""
+
+    nodes: np.ndarray  # (N, 2) reference coordinates, global vertex order
+    elements: np.ndarray  # (E, 4) global vertex ids, paper order
+    laminated: np.ndarray  # (E,) 1 where a patch covers the element
+    has_sensor: np.ndarray  # (E,) 1 where the element has a sensor electrode
 
 
-def _global_vertices(problem):
-    """(global vertex index of each local V9 block, coordinates (owned vertices, 3))."""
-    lay = problem.layout
+def _owned_vertices(problem):
+    """(global index of every local V9 block (owned, then ghosts), coordinates of the owned ones (n, 2))."""
     imap = problem.V9.dofmap.index_map
     start = imap.local_range[0]
     glob = np.concatenate([start + np.arange(imap.size_local), np.asarray(imap.ghosts, dtype=np.int64)])
-    coords = problem.V9.tabulate_dof_coordinates()[: lay.n_vertices]
+    coords = problem.V9.tabulate_dof_coordinates()[: problem.layout.n_vertices, :2]
     return glob, coords
 
 
+def _paper_order(xy):
+    """Per cell, the permutation of its 4 vertices (cells, 4, 2) into paper order (counter-clockwise from (x0, y0))."""
+    c = xy.mean(axis=1, keepdims=True)
+    right, up = xy[..., 0] > c[..., 0], xy[..., 1] > c[..., 1]
+    slot = np.where(up, np.where(right, 2, 3), np.where(right, 1, 0))  # 1 (0,0), 2 (1,0), 3 (1,1), 4 (0,1)
+    return np.argsort(slot, axis=1)
+
+
 def gather_plate(problem):
-    """On rank 0: vertex coordinates (global order), cells (grid-id order, VTK vertex order); else None."""
-    glob, coords = _global_vertices(problem)
+    """The :class:`GatheredPlate` on rank 0 (None elsewhere); collective."""
+    glob, coords = _owned_vertices(problem)
     C = problem.mesh.num_owned
-    cells = glob[dx.block_table(problem.V9, C)][:, list(BASIX_TO_VTK)] if C else np.zeros((0, 4), np.int64)
-    parts = problem.comm.gather((glob[: len(coords)], coords, problem.mesh.cell_ids, cells), root=0)
+    blocks = dx.block_table(problem.V9, C) if C else np.zeros((0, 4), np.int64)
+    order = _paper_order(problem.mesh.corners) if C else np.zeros((0, 4), np.int64)
+    cells = glob[np.take_along_axis(blocks, order, axis=1)]
+    lam = np.array([len(c) > 0 for c in problem.mesh.cover], dtype=float)
+    su = problem.electrodes.slot_unknown
+    has = (su[:, 0] >= 0).astype(float) if su.shape[1] else np.zeros(C)
+    parts = problem.comm.gather((glob[: len(coords)], coords, problem.mesh.cell_ids, cells, lam, has), root=0)
     if problem.comm.rank:
         return None
-    n = sum(len(p[0]) for p in parts)
-    points = np.zeros((n, 3))
-    for g, x, _, _ in parts:
-        points[g] = x
+    nodes = np.zeros((sum(len(p[0]) for p in parts), 2))
+    for g, x, *_ in parts:
+        nodes[g] = x
     ids = np.concatenate([p[2] for p in parts])
-    allc = np.concatenate([p[3] for p in parts])
-    return points, allc[np.argsort(ids)], np.sort(ids)
+    by_id = np.argsort(ids)
+    elements, lam, has = (np.concatenate([p[k] for p in parts])[by_id] for k in (3, 4, 5))
+    return GatheredPlate(nodes, elements.astype(np.int64), lam, has)
 
 
-def write_time_series(problem, path, frames):
-    """XDMF time series (rank 0 writes) of frames [(t, {"displacement": (owned vertices, 3), "sensor_voltage": (cells,)})]."""
+def local_state(problem, u):
+    """This rank's part of a state: its owned vertices' 9 coordinates and its cells' first-slot sensor voltage."""
+    problem.set_state(u)
+    n = problem.layout.n_vertices
+    nodal = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP).copy()
+    volt = problem.u.x.array[problem.sensor_table[:, 0]].copy() if problem.mesh.num_owned else np.zeros(0)
+    return {"nodal": nodal, "sensor_voltage": volt}
+
+
+def gather_state(problem, plate, state):
+    """Rank 0: (nodal (N, 9) in global vertex order, sensor voltage per element (E,)); None elsewhere."""
+    glob, coords = _owned_vertices(problem)
+    parts = problem.comm.gather((glob[: len(coords)], state["nodal"], problem.mesh.cell_ids, state["sensor_voltage"]), root=0)
+    if problem.comm.rank:
+        return None
+    nodal = np.zeros((len(plate.nodes), dx.NCOMP))
+    for g, q, _, _ in parts:
+        nodal[g] = q
+    ids = np.concatenate([p[2] for p in parts])
+    volt = np.concatenate([p[3] for p in parts])[np.argsort(ids)]
+    return nodal, volt
+
+
+def field_grid(plate):
+    """(the sampled plate, the field-file Grid with the per-element constants) of a gathered plate."""
+    sp = sample_plate(plate.nodes, plate.elements)
+    grid = Grid(sp.points, sp.cells, {"element": sp.element, "laminated": plate.laminated[sp.element],
+                                      "has_sensor": plate.has_sensor[sp.element]})
+    return sp, grid
+
+
+def frame_fields(sp, nodal, volt):
+    """The fields of one state on the sampled grid: displacement (points), sensor voltage (sub-cells)."""
+    return {"displacement": sp.displacement(nodal), "sensor_voltage": volt[sp.element]}
+
+
+def write_static_fields(problem, u, out_dir):
+    """``plate.vtu`` of the state u in ``out_dir`` (collective; rank 0 writes); with dolfinx's VTXWriter
+    (0.9, ADIOS2) also ``plate.bp``: the displacement interpolated into P1 on the cells (collective)."""
     plate = gather_plate(problem)
-    glob, coords = _global_vertices(problem)
-    series = []
-    for t, fields in frames:
-        parts = problem.comm.gather((glob[: len(coords)], fields["displacement"], problem.mesh.cell_ids, fields["sensor_voltage"]), root=0)
-        if problem.comm.rank == 0:
-            disp = np.zeros((len(plate[0]), 3))
-            for g, d, _, _ in parts:
-                disp[g] = d
-            ids = np.concatenate([p[2] for p in parts])
-            volt = np.concatenate([p[3] for p in parts])[np.argsort(ids)]
-            series.append((t, {"displacement": disp}, {"sensor_voltage": volt}))
+    gathered = gather_state(problem, plate, local_state(problem, u))
     if problem.comm.rank == 0:
-        write_series_file(path, plate[0][:, :2], plate[1], series)
+        sp, grid = field_grid(plate)
+        write_grid(out_dir, "plate", grid, frame_fields(sp, *gathered))
+    if fc.has_vtx():
+        problem.set_state(u, 1.0)
+        fc.write_vtx(problem.comm, Path(out_dir) / "plate.bp", [problem.displacement_p1()])
+
+
+def write_time_series(problem, out_dir, frames):
+    """``plate.pvd`` + ``plate/`` in ``out_dir`` of frames [(t, local_state(...))] (collective; rank 0 writes)."""
+    plate = gather_plate(problem)
+    gathered = [(t, gather_state(problem, plate, state)) for t, state in frames]
+    if problem.comm.rank == 0:
+        sp, grid = field_grid(plate)
+        write_series(out_dir, "plate", grid, [(t, frame_fields(sp, *g)) for t, g in gathered])

@@ -286,15 +286,6 @@ class PlateProblem:
     def num_phi(self):
         return self.num_electrodes
 
-    def local_fields(self, u):
-        """This rank's displacement at its owned vertices (r - X) and first-slot sensor voltage per owned cell."""
-        self.set_state(u)
-        n = self.layout.n_vertices
-        r = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP)[:, :3].copy()
-        r[:, :2] -= self.V9.tabulate_dof_coordinates()[:n, :2]
-        volt = self.u.x.array[self.sensor_table[:, 0]].copy() if self.mesh.num_owned else np.zeros(0)
-        return {"displacement": r, "sensor_voltage": volt}
-
     def displacement_p1(self):
         """The current displacement r - X interpolated into P1 Lagrange (R^3)."""
         V1 = fc.function_space(self.dmesh, fc.standard_element("Lagrange", 1, (3,)))
@@ -307,16 +298,3 @@ class PlateProblem:
         disp = fem.Function(V1, name="displacement")
         disp.interpolate(expr)
         return disp
-
-    def sensor_fields(self):
-        """Current sensor voltage of each slot as DG0 cell functions (0 where a cell has no sensor)."""
-        V0 = fc.function_space(self.dmesh, fc.standard_element("DG", 0))
-        C = self.mesh.num_owned
-        dst0 = dx.cell_dof_table(V0, C)
-        out = []
-        for j in range(self.slots):
-            f = fem.Function(V0, name="sensor_voltage" + (f"_{j}" if j else ""))
-            if C:
-                f.x.array[dst0[:, 0]] = self.u.x.array[self.sensor_table[:, j]]
-            out.append(f)
-        return out

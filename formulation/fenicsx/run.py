@@ -129,6 +129,6 @@ def _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options):
     timing = dict(res.timing, setup=setup, initial_static=t_static, **jit)
     result = dynamic_result_of(scene, res, timing)
     if od is not None and res.records:
-        write_dynamic_fields(od.path("plate.xdmf"), res)
+        write_dynamic_fields(od.staging, res)
     _commit(od, comm, result, history_table(result) if res.records else None)
     return result, ok

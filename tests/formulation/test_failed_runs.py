@@ -31,7 +31,7 @@ ROLL_UP = {
     "mesh": {"nx": 8, "ny": 1}, "boundary": {"clamped": ["x=0"]},
     "outputs": {"points": [{"name": "tip", "at": [0.5, 0.5e-3]}]},
 }
-FIELDS = {"direct": {"plate.vtu"}, "fenicsx": {"plate.xdmf", "plate.h5"}}
+FIELDS = {"direct": {"plate.vtu"}, "fenicsx": {"plate.vtu"}}
 
 
 def run_failing(data, backend, tmp_path):

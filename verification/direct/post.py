@@ -1,10 +1,12 @@
-"""Post-processing of direct-back-end states: point displacements, sensor voltages, VTU fields."""
+"""Post-processing of direct-back-end states: point displacements, sensor voltages, the field-file grid."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from formulation.fields import Grid
 from formulation.physics import shape
+from formulation.physics.sampling import sample_plate
 from verification.direct.kinematics import epsilon_m, kappa
 from verification.direct.model import DERIVS
 
@@ -55,3 +57,23 @@ def strains_at(model, q, at):
     qe = q[(9 * mesh.elements[e][:, None] + np.arange(9)).ravel()].reshape(12, 3)
     g = np.concatenate([tab[d][0, 0] @ qe for d in DERIVS])
     return epsilon_m(g)[0], kappa(g, model.form, np.array([0.0, 0.0, 1.0]))[0]
+
+
+def field_grid(model, subdivisions=None):
+    """(the sampled plate, formulation.physics.sampling; the field-file Grid with the per-element constants:
+    element id, laminated (a patch covers it), has_sensor)."""
+    sp = sample_plate(model.mesh.nodes, model.mesh.elements, subdivisions)
+    covered = np.array([len(c) > 0 for c in model.element_cover], dtype=float)
+    _, has = element_sensor_field(model, np.zeros(model.num_phi))
+    return sp, Grid(sp.points, sp.cells, {"element": sp.element, "laminated": covered[sp.element],
+                                          "has_sensor": has[sp.element].astype(float)})
+
+
+def state_fields(model, sp, q, phi):
+    """Fields of one state on the sampled grid: displacement (points); sensor voltage, membrane strain and
+    curvature (the model's curvature form, n0 = e_z for "linear") at the sub-cell centres."""
+    nodal = np.asarray(q).reshape(-1, 9)
+    g = sp.centre_state(nodal)
+    volt, _ = element_sensor_field(model, phi)
+    return {"displacement": sp.displacement(nodal), "sensor_voltage": volt[sp.element],
+            "membrane_strain": epsilon_m(g)[0], "curvature": kappa(g, model.form, np.array([0.0, 0.0, 1.0]))[0]}

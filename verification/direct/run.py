@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from formulation.fields import write_grid, write_series
 from formulation.results import (
     dynamic_result_dict,
     history_entry,
@@ -15,12 +16,10 @@ from formulation.results import (
     step_entry,
     write_csv,
     write_json,
-    write_time_series,
-    write_vtu,
 )
 from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
 from verification.direct.model import System, build_model
-from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
+from verification.direct.post import field_grid, point_displacement, sensor_voltages, state_fields
 from verification.direct.static import SolveError, solve_static
 
 
@@ -35,14 +34,11 @@ def result_of(scene, res):
     return static_result_dict(scene, "direct", model, system.nf, steps, sensor_voltages(model, phi), res, dict(res.timing))
 
 
-def write_fields(path, res):
-    """VTU of the last converged state: nodal displacement, sensor voltage and patch cover per element."""
+def write_fields(out_dir, res):
+    """plate.vtu of the last converged state on the sampled grid (verification.direct.post.state_fields)."""
     system, model = res.system, res.system.model
-    q, phi = system.split(res.u)
-    volt, has = element_sensor_field(model, phi)
-    covered = np.array([len(c) > 0 for c in model.element_cover], dtype=float)
-    write_vtu(path, model.mesh.nodes, model.mesh.elements, {"displacement": nodal_displacements(model, q)},
-              {"sensor_voltage": volt, "has_sensor": has.astype(float), "laminated": covered})
+    sp, grid = field_grid(model)
+    write_grid(out_dir, "plate", grid, state_fields(model, sp, *system.split(res.u)))
 
 
 def dynamic_result_of(scene, res):
@@ -56,15 +52,11 @@ def dynamic_result_of(scene, res):
     return dynamic_result_dict(scene, "direct", model, system.nf, history, res, dict(res.timing))
 
 
-def write_dynamic_fields(path, scene, res):
-    """XDMF time series of the deformed plate (displacement per node, sensor voltage per element)."""
+def write_dynamic_fields(out_dir, res):
+    """plate.pvd + plate/: one grid per recorded time, the fields of write_fields."""
     system, model = res.system, res.system.model
-    frames = []
-    for rec in res.records:
-        q, phi = system.split(rec["u"])
-        volt, _ = element_sensor_field(model, phi)
-        frames.append((rec["t"], {"displacement": nodal_displacements(model, q)}, {"sensor_voltage": volt}))
-    write_time_series(path, model.mesh.nodes, model.mesh.elements, frames)
+    sp, grid = field_grid(model)
+    write_series(out_dir, "plate", grid, [(rec["t"], state_fields(model, sp, *system.split(rec["u"]))) for rec in res.records])
 
 
 def run_direct(scene, out=None, progress=True, form=None):
@@ -78,7 +70,7 @@ def run_direct(scene, out=None, progress=True, form=None):
             result, ok, res = _run_dynamic(scene, model, progress)
             if od is not None:
                 if res.records:
-                    write_dynamic_fields(od.path("plate.xdmf"), scene, res)
+                    write_dynamic_fields(od.staging, res)
                     write_csv(od.path("history.csv"), *history_table(result))
                 write_json(od.path("result.json"), result)
                 od.commit()
@@ -90,7 +82,7 @@ def run_direct(scene, out=None, progress=True, form=None):
         result = result_of(scene, res)
         if od is not None:
             if res.states:
-                write_fields(od.path("plate.vtu"), res)
+                write_fields(od.staging, res)
             write_json(od.path("result.json"), result)
             od.commit()
     return result, ok

@@ -25,14 +25,16 @@ from formulation.cli import main as cli_main  # noqa: E402
 from formulation.fenicsx import fem_compat as fc  # noqa: E402
 from formulation.fenicsx import ufl_plate as up  # noqa: E402
 from formulation.fenicsx.mesh import check_cells  # noqa: E402
+from formulation.fenicsx.output import field_grid, frame_fields, gather_plate, gather_state, local_state  # noqa: E402
 from formulation.fenicsx.problem import PlateProblem  # noqa: E402
 from formulation.fenicsx.run import parse_petsc_options, run_fenicsx  # noqa: E402
 from formulation.physics import shape  # noqa: E402
 from formulation.physics.scene import SceneError, load_scene, parse_scene  # noqa: E402
 from tests.scene_data import piezo_plate  # noqa: E402
-from verification.crosscheck import direct_index, node_index  # noqa: E402
+from verification.crosscheck import direct_index  # noqa: E402
 from verification.direct.model import System, build_model  # noqa: E402
-from verification.direct.post import element_sensor_field, nodal_displacements  # noqa: E402
+from verification.direct.post import field_grid as direct_field_grid  # noqa: E402
+from verification.direct.post import state_fields  # noqa: E402
 from verification.direct.run import run_direct  # noqa: E402
 
 SCENES = "verification/paper/scenes"
@@ -246,7 +248,7 @@ def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):
     assert_same_solution(rd, rf)
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["solver"]["converged"] is False and all(math.isfinite(v) for v in saved["steps"][-1]["points"][0]["displacement"])
-    assert (tmp_path / "plate.xdmf").exists() and (tmp_path / "plate.bp").exists() == fc.has_vtx()
+    assert (tmp_path / "plate.vtu").exists() and (tmp_path / "plate.bp").exists() == fc.has_vtx()
 
 
 def test_petsc_options_reach_snes():
@@ -268,8 +270,9 @@ def test_parse_petsc_options():
 
 
 # --------------------------------------------------------------------------- outputs
-def test_output_fields_are_the_nodal_displacements_and_sensor_voltages():
-    """P1 displacement at the vertices = direct nodal r - X; DG0 sensor field = direct element voltages."""
+def test_field_files_of_both_back_ends_are_the_same_grid_and_numbers():
+    """A random state sampled for the field files: the FEniCSx back end's gathered grid, displacement and
+    sensor voltage = the direct back end's (the same sampling from two numberings), to round-off."""
     scene = coarse("case3a")
     model = build_model(scene)
     system = System(model, reduced=False)
@@ -277,20 +280,15 @@ def test_output_fields_are_the_nodal_displacements_and_sensor_voltages():
     index, _ = direct_index(problem, model)
     rng = np.random.default_rng(3)
     u = system.initial() + np.concatenate([0.01 * rng.standard_normal(system.nf), rng.standard_normal(model.num_phi)])
-    problem.set_state(vec(problem, u[index]), 1.0)
-    disp = problem.displacement_p1()
-    q, phi = system.split(u)
-    nodal = nodal_displacements(model, q)
-    expect = nodal[node_index(model, disp.function_space.tabulate_dof_coordinates()[:, :2])]
-    assert np.abs(disp.x.array.reshape(-1, 3) - expect).max() < 1e-14
-    volt, has = element_sensor_field(model, phi)
-    cell_volt = problem.sensor_fields()[0]
-    V0 = cell_volt.function_space
-    got = np.array([cell_volt.x.array[V0.dofmap.cell_dofs(c)[0]] for c in range(problem.mesh.num_owned)])
-    assert np.array_equal(got, volt[problem.mesh.cell_ids]) and has.sum() == 2
-    fields = problem.local_fields(vec(problem, u[index]))  # the time-series fields: the same values
-    assert np.abs(fields["displacement"] - nodal[node_index(model, problem.V9.tabulate_dof_coordinates()[:, :2])]).max() < 1e-14
-    assert np.array_equal(fields["sensor_voltage"], got)
+    plate = gather_plate(problem)
+    sp_f, grid_f = field_grid(plate)
+    got = frame_fields(sp_f, *gather_state(problem, plate, local_state(problem, vec(problem, u[index]))))
+    sp_d, grid_d = direct_field_grid(model)
+    want = state_fields(model, sp_d, *system.split(u))
+    assert np.abs(grid_f.points - grid_d.points).max() < 1e-15 and np.array_equal(grid_f.cells, grid_d.cells)
+    assert all(np.array_equal(grid_f.constant[k], grid_d.constant[k]) for k in ("element", "laminated", "has_sensor"))
+    assert np.abs(got["displacement"] - want["displacement"]).max() < 1e-14
+    assert np.array_equal(got["sensor_voltage"], want["sensor_voltage"]) and grid_d.constant["has_sensor"].sum() == 2 * sp_d.subdivisions**2
 
 
 def test_cli_fenicsx_backend(tmp_path, capsys):

@@ -19,6 +19,7 @@ import pytest
 pytest.importorskip("dolfinx")
 
 from formulation.fenicsx.run import run_fenicsx  # noqa: E402
+from formulation.fields import per_element, read_frames  # noqa: E402
 from formulation.physics.scene import load_scene  # noqa: E402
 from formulation.results import history_table  # noqa: E402
 from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command  # noqa: E402
@@ -72,8 +73,7 @@ def run_both(over, **kw):
 
 def test_step_load_from_rest_same_history(tmp_path):
     """Case 4 (corner step force, sensor per element) on 4 x 2 elements, 30 steps: same history;
-    result.json, history.csv and the XDMF time series hold it."""
-    import meshio
+    result.json, history.csv and the PVD time series hold it."""
 
     scene = load_scene(SCENE, COARSE)
     rd, ok = run_direct(scene, progress=False)
@@ -94,15 +94,14 @@ def test_step_load_from_rest_same_history(tmp_path):
     rows = list(csv.reader((tmp_path / "history.csv").open()))
     header, data = rows[0], np.array(rows[1:], dtype=float)
     assert header == columns(rf)[0] and np.array_equal(data, columns(rf)[1])
-    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "plate.xdmf")) as reader:
-        points, _ = reader.read_points_cells()
-        assert reader.num_steps == len(rf["history"])
-        t_last, pdata, cdata = reader.read_data(reader.num_steps - 1)
+    frames = read_frames(tmp_path / "plate.pvd")
+    assert len(frames) == len(rf["history"])
+    t_last, _, (points, _, fields, _) = frames[-1]
     corner = np.flatnonzero(np.all(np.isclose(points[:, :2], [0.6, 0.4]), axis=1))[0]
     assert t_last == pytest.approx(0.03)
-    assert pdata["displacement"][corner] == pytest.approx(rf["history"][-1]["points"][0]["displacement"], rel=1e-10, abs=1e-16)
+    assert fields["displacement"][corner] == pytest.approx(rf["history"][-1]["points"][0]["displacement"], rel=1e-10, abs=1e-16)
     volts = rf["history"][-1]["sensor_voltages"]["piezo/bottom/0"]
-    assert np.asarray(cdata["sensor_voltage"][0])[volts["elements"]] == pytest.approx(volts["voltages"], rel=1e-12)
+    assert per_element(fields, "sensor_voltage")[volts["elements"]] == pytest.approx(volts["voltages"], rel=1e-12)
 
 
 def test_release_from_static_state_same_history():

@@ -11,8 +11,10 @@ from __future__ import annotations
 import json
 import subprocess
 
+import numpy as np
 import pytest
 
+from formulation.fields import read_vtu
 from tests.cli_runner import run_cli
 from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command
 from tests.formulation.test_failed_runs import ROLL_UP
@@ -72,19 +74,19 @@ def test_input_error_is_printed_once_and_every_rank_exits_2(name, tmp_path):
 
 
 def test_two_ranks_replace_the_previous_runs_files_collectively(tmp_path):
-    """A serial run fills --out; a 2-rank run of another mesh replaces every file (the XDMF's .h5 reference
-    stays valid: both were written under their final basenames in the staging directory)."""
+    """A serial run fills --out; a 2-rank run of another mesh replaces every file (the field file
+    is gathered to rank 0 and written once, with every element)."""
     first, second = _write(tmp_path, STATIC, "a.toml"), _write(tmp_path, scene(mesh={"nx": 6, "ny": 2}), "b.toml")
     out = tmp_path / "out"
     assert run_cli(["run", first, "--out", out, "--quiet"], cpu_seconds=120).code == 0
     done = run_cli(["run", second, "--out", out, "--quiet"], prefix=mpirun_command(2), env=ENV, cpu_seconds=120)
     assert done.code == 0, done.stderr[-2000:]
     names = sorted(p.name for p in out.iterdir())
-    assert names in (["plate.h5", "plate.xdmf", "result.json"], ["plate.bp", "plate.h5", "plate.xdmf", "result.json"])
+    assert names in (["plate.vtu", "result.json"], ["plate.bp", "plate.vtu", "result.json"])
     result = json.loads((out / "result.json").read_text())
     assert result["mesh"]["elements"] == 12 and result["mpi"]["ranks"] == 2
-    xdmf = (out / "plate.xdmf").read_text()
-    assert "plate.h5:/" in xdmf and str(tmp_path) not in xdmf and 'NumberOfElements="12"' in xdmf
+    _, _, fields, _ = read_vtu(out / "plate.vtu")  # gathered to rank 0: every element once, in id order
+    assert np.array_equal(np.unique(fields["element"], return_counts=True)[0], np.arange(12))
 
 
 def test_stalled_roll_up_on_two_ranks_ends_like_serial(tmp_path):

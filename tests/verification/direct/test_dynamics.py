@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from formulation.fields import read_frames
 from formulation.physics.histories import parse_history
 from formulation.physics.scene import SceneError, parse_scene
 from verification.direct.run import run_direct
@@ -121,11 +122,9 @@ def test_dynamic_scene_errors():
 
 
 def test_dynamic_outputs_round_trip(tmp_path):
-    """history.csv and the XDMF time series hold the same numbers as result.json."""
+    """history.csv and the PVD time series hold the same numbers as result.json."""
     import csv
     import json
-
-    import meshio
 
     raw = strip(nx=2, end_time=4 * PERIOD / 50, time_step=PERIOD / 50).raw
     scene = parse_scene({**raw, "outputs": {"points": [{"name": "tip", "at": [L, WIDTH]}]}})
@@ -137,10 +136,8 @@ def test_dynamic_outputs_round_trip(tmp_path):
     assert len(data) == len(saved["history"]) == 5
     col = header.index("tip_uz")
     assert np.allclose(data[:, col], [h["points"][0]["displacement"][2] for h in saved["history"]], rtol=1e-15, atol=0)
-    with meshio.xdmf.TimeSeriesReader(str(tmp_path / "plate.xdmf")) as reader:
-        points, _ = reader.read_points_cells()
-        t_last, pdata, _ = reader.read_data(reader.num_steps - 1)
+    t_last, _, (points, _, fields, _) = read_frames(tmp_path / "plate.pvd")[-1]
     corner = np.flatnonzero(np.all(np.isclose(points[:, :2], [L, WIDTH]), axis=1))[0]
     last = saved["history"][-1]
     assert t_last == pytest.approx(last["t"])
-    assert pdata["displacement"][corner] == pytest.approx(last["points"][0]["displacement"], rel=1e-12, abs=1e-18)
+    assert fields["displacement"][corner] == pytest.approx(last["points"][0]["displacement"], rel=1e-12, abs=1e-18)

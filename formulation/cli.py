@@ -4,6 +4,7 @@
                               [--max-memory GB]
     ancf-plate check SCENE.toml [--max-memory GB]
     ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
+    ancf-plate show RESULT_DIR [-o FILE.png|.gif|.mp4] [--field NAME] [--scale S] [--step K]
     ancf-plate verify [--quick] [--out DIR]   (same as python -m verification)
 
 Exit status: 0 success, 1 a solve that did not converge (last converged step saved), 2 bad input.
@@ -113,6 +114,14 @@ def _parser():
     msh = sub.add_parser("mesh", help="mesh a scene: gmsh file, VTU with patch tags, PNG picture")
     msh.add_argument("scene")
     msh.add_argument("-o", "--output", default="mesh.msh", help="gmsh file (.msh); .vtu and .png are written beside it")
+    shw = sub.add_parser("show", help="draw a result: the deformed plate coloured by a field (pyvista)")
+    shw.add_argument("result", help="a run's --out directory (plate.vtu or plate.pvd)")
+    shw.add_argument("-o", "--output", default=None,
+                     help="FILE.png, or FILE.gif / FILE.mp4 animating a dynamic run (default: a window, or RESULT/show.png)")
+    shw.add_argument("--field", default="displacement",
+                     help="displacement (magnitude), ux, uy, uz, sensor_voltage, membrane_strain[_xx|_yy|_xy], curvature[_..], ...")
+    shw.add_argument("--scale", default="1", help="displacement scale factor (default 1: the true deformed shape)")
+    shw.add_argument("--step", default=None, help="recorded time of a dynamic run, 0..N-1 or -1 (default: the last)")
     ver = sub.add_parser("verify", help="run the verification checks and studies, write a report")
     ver.add_argument("--quick", action="store_true", help="the CI subset")
     ver.add_argument("--out", default=None, help="report directory (default: reports/; results/verification-quick/ with --quick)")
@@ -177,6 +186,23 @@ def _run(args):
     return 0
 
 
+def _number(option, text, kind):
+    try:
+        return kind(text)
+    except ValueError:
+        raise SceneError(f"{option}: expected {'an integer' if kind is int else 'a number'}, got {text!r}") from None
+
+
+def _show(args):
+    from formulation.show import show  # pyvista: only for pictures
+
+    shown = show(args.result, out=args.output, field=args.field, scale=_number("--scale", args.scale, float),
+                 step=None if args.step is None else _number("--step", args.step, int))
+    if shown.out is not None:
+        print(f"wrote {shown.out} ({args.field} from {shown.clim[0]:.6g} to {shown.clim[1]:.6g}, {len(shown.frames)} frame(s))")
+    return 0
+
+
 def _verify(args):
     from verification.report import main as verify_main  # the evidence, only when asked for
 
@@ -190,6 +216,8 @@ def main(argv=None):
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "show":
+            return _show(args)
         scene = load_scene(args.scene)
         if args.command == "check":
             print("\n".join(_describe(scene, memory_limit(args.max_memory))))

@@ -11,7 +11,7 @@ deformed plate, and any field colours it.  The grid is normally the finer sampli
 
 ``grid`` is a :class:`Grid`: points (P, 3), quadrilateral cells (C, 4) counter-clockwise, and the
 fields that are the same in every frame (``constant``, e.g. ``element``, ``laminated``,
-``has_sensor``).  ``fields`` / each frame's field dict maps a name to an array whose first axis has
+``has_sensor``, ``cover`` (:func:`cover_ids`)).  ``fields`` / each frame's field dict maps a name to an array whose first axis has
 length P (point data: ``displacement`` (P, 3), ...) or C (cell data: ``sensor_voltage`` (C,),
 ``membrane_strain`` (C, 3), ``curvature`` (C, 3), ...); anything else is a ValueError.  ``frames`` is a
 list of (label, {name: array}): a number label is the frame's time value in the PVD (the time in s of a
@@ -36,6 +36,14 @@ import numpy as np
 
 VTK_QUAD = 9
 _TYPES = {np.dtype(np.float64): "Float64", np.dtype(np.int64): "Int64", np.dtype(np.uint8): "UInt8"}
+
+
+def cover_ids(covers):
+    """Per element the id of its patch cover (the names of the patches over it): 0 bare, k >= 1 the k-th
+    distinct cover in sorted order; the ``cover`` field, whose regions ``show`` outlines."""
+    keys = [tuple(sorted(c)) for c in covers]
+    ids = {c: k + 1 for k, c in enumerate(sorted({c for c in keys if c}))}
+    return np.array([ids.get(c, 0) for c in keys], dtype=np.int64)
 
 
 @dataclass

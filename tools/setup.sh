@@ -29,6 +29,10 @@ if [ ! -f "$stamp" ]; then
   .venv/bin/python -m pip install -q --no-build-isolation -c .venv/constraints.txt -e . >/dev/null
   .venv/bin/python -m pip install -q -c .venv/constraints.txt ruff >/dev/null 2>&1 || echo "setup: ruff not installed (optional)" >&2
   .venv/bin/python -m pip install -q -c .venv/constraints.txt exudyn >/dev/null 2>&1 || echo "setup: exudyn not installed (optional peer)" >&2
+  # pyvista + VTK wheels beside Debian's numpy (pinned): ancf-plate show and the pictures, off-screen without X
+  .venv/bin/python -m pip install -q -c .venv/constraints.txt "pyvista>=0.44" "imageio>=2.30" >/dev/null 2>&1 \
+    || echo "setup: pyvista not installed (ancf-plate show and the pictures need it)" >&2
+  .venv/bin/python -m pip install -q -c .venv/constraints.txt imageio-ffmpeg >/dev/null 2>&1 || echo "setup: imageio-ffmpeg not installed (optional: show -o FILE.mp4)" >&2
   rm -f .venv/.installed-*; touch "$stamp"
 fi
 .venv/bin/python -c 'import numpy, sys; sys.exit(0 if numpy.__file__.startswith("/usr/") else "setup: numpy is not Debian'"'"'s")'

@@ -19,7 +19,7 @@ import numpy as np
 
 from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
-from formulation.fields import Grid, write_grid, write_series
+from formulation.fields import Grid, cover_ids, write_grid, write_series
 from formulation.physics.sampling import sample_plate
 
 
@@ -31,6 +31,7 @@ class GatheredPlate:
     elements: np.ndarray  # (E, 4) global vertex ids, paper order
     laminated: np.ndarray  # (E,) 1 where a patch covers the element
     has_sensor: np.ndarray  # (E,) 1 where the element has a sensor electrode
+    cover: np.ndarray  # (E,) formulation.fields.cover_ids
 
 
 def _owned_vertices(problem):
@@ -60,7 +61,7 @@ def gather_plate(problem):
     lam = np.array([len(c) > 0 for c in problem.mesh.cover], dtype=float)
     su = problem.electrodes.slot_unknown
     has = (su[:, 0] >= 0).astype(float) if su.shape[1] else np.zeros(C)
-    parts = problem.comm.gather((glob[: len(coords)], coords, problem.mesh.cell_ids, cells, lam, has), root=0)
+    parts = problem.comm.gather((glob[: len(coords)], coords, problem.mesh.cell_ids, cells, lam, has, list(problem.mesh.cover)), root=0)
     if problem.comm.rank:
         return None
     nodes = np.zeros((sum(len(p[0]) for p in parts), 2))
@@ -69,7 +70,8 @@ def gather_plate(problem):
     ids = np.concatenate([p[2] for p in parts])
     by_id = np.argsort(ids)
     elements, lam, has = (np.concatenate([p[k] for p in parts])[by_id] for k in (3, 4, 5))
-    return GatheredPlate(nodes, elements.astype(np.int64), lam, has)
+    covers = [c for p in parts for c in p[6]]
+    return GatheredPlate(nodes, elements.astype(np.int64), lam, has, cover_ids([covers[i] for i in by_id]))
 
 
 def local_state(problem, u):
@@ -99,7 +101,7 @@ def field_grid(plate):
     """(the sampled plate, the field-file Grid with the per-element constants) of a gathered plate."""
     sp = sample_plate(plate.nodes, plate.elements)
     grid = Grid(sp.points, sp.cells, {"element": sp.element, "laminated": plate.laminated[sp.element],
-                                      "has_sensor": plate.has_sensor[sp.element]})
+                                      "has_sensor": plate.has_sensor[sp.element], "cover": plate.cover[sp.element]})
     return sp, grid
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from formulation.fields import Grid, read_frames, read_vtu, write_grid, write_series
+from formulation.fields import Grid, cover_ids, read_frames, read_vtu, write_grid, write_series
 from formulation.physics.sampling import default_subdivisions, sample_plate
 from meshes.structured import grid_mesh
 
@@ -70,3 +70,7 @@ def test_grid_and_series_files_read_back_in_double_precision(tmp_path):
     assert np.array_equal(back[1][2][2]["displacement"], 2 * u) and back[1][2][3]["label"] == "mode 2: 81.3 Hz"
     with pytest.raises(ValueError, match="field 'bad': first axis 5, expected 6 \\(points\\) or 2 \\(cells\\)"):
         write_grid(tmp_path, "bad", grid, {"bad": np.zeros(5)})
+
+
+def test_cover_ids_number_distinct_covers_in_sorted_order():
+    assert cover_ids([(), ("b",), ("b", "a"), ("a", "b"), ("b",), []]).tolist() == [0, 2, 1, 1, 2, 0]

@@ -312,3 +312,42 @@ def test_check_prints_the_memory_estimate_and_builds_no_huge_mesh(tmp_path):
     fenicsx_gb = (100 * (1 << 20) + 96_000 * 3_000_000) / (1 << 30)
     assert f"memory estimate: {fenicsx_gb:.3g} GB (fenicsx" in done.stdout
     assert done.max_rss < GB
+
+
+@pytest.fixture(scope="module")
+def static_result(tmp_path_factory):
+    """A finished direct run of STATIC (plate.vtu, result.json)."""
+    tmp = tmp_path_factory.mktemp("show")
+    done = run_cli(["run", _good_scene(tmp), "--backend", "direct", "--out", tmp / "out", "--quiet"], cpu_seconds=60)
+    assert done.code == 0, done.stderr[-2000:]
+    return tmp / "out"
+
+
+SHOW_CASES = {  # name: (arguments after the result directory, pattern)
+    "unknown-field": (["--field", "stress"], r"--field: 'stress' is not in .*plate\.vtu \(available: displacement, ux, uy, uz"),
+    "step-out-of-range": (["--step", "3"], r"--step: 3 is out of range: plate\.vtu holds 1 state\(s\), steps 0\.\.0"),
+    "step-not-integer": (["--step", "last"], r"--step: expected an integer, got 'last'"),
+    "scale-nan": (["--scale", "nan"], r"--scale: must be a finite number >= 0, got nan"),
+    "scale-negative": (["--scale", "-2"], r"--scale: must be a finite number >= 0, got -2"),
+    "scale-not-number": (["--scale", "big"], r"--scale: expected a number, got 'big'"),
+    "output-suffix": (["-o", "plate.jpg"], r"-o: plate\.jpg: the picture is \.png, an animation \.gif or \.mp4"),
+    "output-under-missing-dir": (["-o", "/nonexistent-dir/p.png"], r"-o: /nonexistent-dir/p\.png: /nonexistent-dir is not a directory"),
+    "gif-of-a-static-run": (["-o", "anim.gif"], r"-o: anim\.gif: an animation needs a dynamic result \(plate\.pvd\), plate\.vtu holds one state"),
+    "gif-with-step": (["-o", "anim.gif", "--step", "0"], r"--step: an animation .* shows every recorded time"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SHOW_CASES))
+def test_bad_show_arguments_are_one_line(name, static_result):
+    args, pattern = SHOW_CASES[name]
+    _check_refused(run_cli(["show", static_result, *args], cpu_seconds=30), pattern)
+
+
+@pytest.mark.parametrize("what,pattern", [("missing", r"show: .*/missing is not a directory"),
+                                          ("empty", r"show: .*/empty has no field file \(plate\.vtu or plate\.pvd"),
+                                          ("corrupt", r"show: cannot read .*/corrupt/plate\.vtu")])
+def test_show_of_a_bad_result_directory_is_one_line(what, pattern, tmp_path):
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "corrupt").mkdir()
+    (tmp_path / "corrupt/plate.vtu").write_text("<VTKFile><Unstruct")
+    _check_refused(run_cli(["show", tmp_path / what], cpu_seconds=30), pattern)

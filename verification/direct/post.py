@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from formulation.fields import Grid
+from formulation.fields import Grid, cover_ids
 from formulation.physics import shape
 from formulation.physics.sampling import sample_plate
 from verification.direct.kinematics import epsilon_m, kappa
@@ -61,12 +61,13 @@ def strains_at(model, q, at):
 
 def field_grid(model, subdivisions=None):
     """(the sampled plate, formulation.physics.sampling; the field-file Grid with the per-element constants:
-    element id, laminated (a patch covers it), has_sensor)."""
+    element id, laminated (a patch covers it), has_sensor, cover (formulation.fields.cover_ids))."""
     sp = sample_plate(model.mesh.nodes, model.mesh.elements, subdivisions)
     covered = np.array([len(c) > 0 for c in model.element_cover], dtype=float)
     _, has = element_sensor_field(model, np.zeros(model.num_phi))
     return sp, Grid(sp.points, sp.cells, {"element": sp.element, "laminated": covered[sp.element],
-                                          "has_sensor": has[sp.element].astype(float)})
+                                          "has_sensor": has[sp.element].astype(float),
+                                          "cover": cover_ids(model.element_cover)[sp.element]})
 
 
 def state_fields(model, sp, q, phi):

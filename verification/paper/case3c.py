@@ -11,8 +11,9 @@ case 3b); plate 0.6 m x 0.4 m; patches over x in [0.1, 0.2] and [0.4, 0.5], the 
 layer an actuator at 500 V, bottom an open-circuit sensor with one voltage per element
 electrode; 24 x 12 elements, 10 load steps, exact curvature.
 
-What is computed (direct back end): the deformed plate (positions sampled sub x sub per element,
-drawn in 3-D with matplotlib: pyvista is not packaged for Debian 12), u of the output points
+What is computed (direct back end): the deformed plate (the cubic field sampled sub x sub per element,
+formulation.physics.sampling, drawn with pyvista off-screen, coloured by u_z, the patches outlined,
+the displacement magnified to 10 % of the plate's length), u of the output points
 (corner (0.6, 0.4), middle of the free edge, centre), the nodal displacements and the sensor
 voltages.  Here the corner moves -5.05 mm, the middle of the free edge -0.02 mm and the centre
 +0.65 mm: the paper's shape.  Loads and supports are symmetric about y = W/2, and so is the
@@ -22,16 +23,19 @@ Prints the output points; with ``--out`` writes DIR/fig12_case3c.png and DIR/cas
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
-from formulation.physics import shape
+from formulation.fields import cover_ids
+from formulation.physics.sampling import sample_plate
 from formulation.physics.scene import load_scene
+from formulation.show import add_plate, fit_camera, plotter_for
 from verification.direct.model import build_model
 from verification.direct.post import nodal_displacements
 from verification.direct.run import result_of
 from verification.direct.static import solve_static
 from verification.paper import SCENES, figure_main
-from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case3c.toml"
 PNG = "fig12_case3c.png"
@@ -47,49 +51,48 @@ def scene_for(mesh=None, load_steps=None):
     return load_scene(SCENE, over)
 
 
-def deformed_surface(model, q, sub):
-    """Positions r (E, (sub + 1)^2, 3) on a sub x sub grid of every element (xi fastest last)."""
-    mesh = model.mesh
-    s = np.linspace(0.0, 1.0, sub + 1)
-    xi, eta = np.meshgrid(s, s, indexing="ij")
-    N = shape.tabulate(xi.ravel(), eta.ravel(), mesh.l, mesh.w)[""]  # (E, P, 12)
-    qe = q[(9 * mesh.elements[:, :, None] + np.arange(9)).reshape(-1, 36)].reshape(-1, 12, 3)
-    return np.einsum("epa,eai->epi", N, qe)
-
-
 def run(mesh=None, load_steps=None, sub=4):
     """The deformed plate at the full voltage.
 
     Returns {"corner_uz_m" (the last element's far corner), "outputs" (names), "centre_at",
     "points" ({name: [u_x, u_y, u_z]}), "sensor_voltages" (as in result.json), "nodes" (N x 2),
-    "nodal_displacement" (N x 3), "surface" (array (E, (sub + 1)^2, 3), for the figure),
-    "laminated" (per element: under a patch)}.
+    "nodal_displacement" (N x 3), "surface" (the sampled plate for the figure: "points" (P x 3), "cells"
+    (C x 4), "displacement" (P x 3), "cover" (C,)), "laminated" (per element: under a patch)}.
     """
     scene = scene_for(mesh, load_steps)
     model = build_model(scene)
     res = solve_static(scene, model, progress=False)
     q = res.system.split(res.u)[0]
-    r = deformed_surface(model, q, sub)
+    sp = sample_plate(model.mesh.nodes, model.mesh.elements, sub)
+    u = sp.displacement(q.reshape(-1, 9))
+    corner = int(np.argmax(sp.points[:, 0] + sp.points[:, 1]))  # (L, W)
+    surface = {"points": sp.points, "cells": sp.cells, "displacement": u, "cover": cover_ids(model.element_cover)[sp.element]}
     result = result_of(scene, res)
     centre = [p for p in scene.outputs if p.name == "centre"]
-    return {"corner_uz_m": float(r[-1, -1, 2]), "outputs": [p.name for p in scene.outputs],
+    return {"corner_uz_m": float(u[corner, 2]), "outputs": [p.name for p in scene.outputs],
             "centre_at": list(centre[0].at) if centre else None,
             "points": {p["name"]: p["displacement"] for p in result["steps"][-1]["points"]},
             "sensor_voltages": result["sensor_voltages"], "nodes": model.mesh.nodes.tolist(),
-            "nodal_displacement": nodal_displacements(model, q).tolist(), "surface": r,
+            "nodal_displacement": nodal_displacements(model, q).tolist(), "surface": surface,
             "laminated": [bool(c) for c in model.element_cover]}
 
 
 def plot(data, path):
-    """Fig. 12 counterpart: the deformed plate in 3-D, the patches in blue."""
-    fig, ax = axes("Case 3c at 500 V (paper Fig. 12); blue: patches", "x (m)", "y (m)", zlabel="z (mm)", size=(7, 5))
-    r = data["surface"]
-    side = int(round(np.sqrt(r.shape[1])))
-    for e in range(r.shape[0]):
-        R = r[e].reshape(side, side, 3)
-        ax.plot_surface(R[..., 0], R[..., 1], 1e3 * R[..., 2], color="tab:blue" if data["laminated"][e] else "lightgray",
-                        linewidth=0, antialiased=False, shade=True)
-    save(fig, path)
+    """Fig. 12 counterpart: the deformed plate (displacement magnified to 10 % of the length), coloured by u_z
+    in mm, the patches outlined (pyvista, off-screen)."""
+    surf = data["surface"]
+    u = surf["displacement"]
+    length = float(np.ptp(surf["points"][:, 0]))
+    scale = 0.1 * length / max(np.abs(u).max(), 1e-300)
+    pv, plotter = plotter_for((1000, 700))
+    try:
+        add_plate(pv, plotter, surf["points"] + scale * u, surf["cells"], 1e3 * u[:, 2], surf["cover"])
+        plotter.add_text(f"Case 3c at 500 V (paper Fig. 12): u_z in mm, displacement x {scale:.3g}, patches outlined", font_size=10)
+        fit_camera(plotter, None, "iso")
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        plotter.screenshot(str(path))
+    finally:
+        plotter.close()
 
 
 def summary(data):

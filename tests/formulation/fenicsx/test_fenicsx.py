@@ -286,7 +286,7 @@ def test_field_files_of_both_back_ends_are_the_same_grid_and_numbers():
     sp_d, grid_d = direct_field_grid(model)
     want = state_fields(model, sp_d, *system.split(u))
     assert np.abs(grid_f.points - grid_d.points).max() < 1e-15 and np.array_equal(grid_f.cells, grid_d.cells)
-    assert all(np.array_equal(grid_f.constant[k], grid_d.constant[k]) for k in ("element", "laminated", "has_sensor"))
+    assert all(np.array_equal(grid_f.constant[k], grid_d.constant[k]) for k in ("element", "laminated", "has_sensor", "cover"))
     assert np.abs(got["displacement"] - want["displacement"]).max() < 1e-14
     assert np.array_equal(got["sensor_voltage"], want["sensor_voltage"]) and grid_d.constant["has_sensor"].sum() == 2 * sp_d.subdivisions**2
 

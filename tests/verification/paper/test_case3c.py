@@ -48,7 +48,17 @@ def test_corners_deflect_more_than_mid_edge_with_a_central_dent(plate):
     assert plate["corner_uz_m"] == pytest.approx(uz["corner"], rel=1e-12)
 
 
-def test_plot_draws_every_element(plate, tmp_path):
-    assert plate["surface"].shape == (NX * NY, 25, 3)
+def test_figure_surface_is_the_solution_and_is_drawn(plate, tmp_path):
+    """The figure's sampled surface (4 x 4 per element, shared edges merged) passes through the output points'
+    displacements (located and interpolated independently, verification.direct.post); the picture shows it."""
+    surf = plate["surface"]
+    assert len(surf["points"]) == (4 * NX + 1) * (4 * NY + 1) and len(surf["cells"]) == 16 * NX * NY
+    for name, at in (("corner", (0.6, 0.4)), ("centre", plate["centre_at"])):
+        k = np.argmin(np.hypot(surf["points"][:, 0] - at[0], surf["points"][:, 1] - at[1]))
+        assert surf["displacement"][k] == pytest.approx(plate["points"][name], rel=1e-10, abs=1e-12 * np.abs(surf["displacement"]).max())
+    pytest.importorskip("pyvista")
+    imageio = pytest.importorskip("imageio.v3")
     case3c.plot(plate, tmp_path / case3c.PNG)
-    assert (tmp_path / case3c.PNG).stat().st_size > 0
+    img = imageio.imread(tmp_path / case3c.PNG)[..., :3].astype(float)
+    plate_px = np.any(np.abs(img - img[0, 0]) > 3, axis=-1)
+    assert 0.1 < plate_px.mean() < 0.8 and len(np.unique(img[plate_px], axis=0)) > 50

@@ -31,7 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
+from formulation.fields import Grid, write_grid
 from formulation.physics.scene import EDGES, SceneError
+from formulation.show import fit_camera, plotter_for
 from meshes.structured import Mesh, element_patches, scene_mesh
 
 PLATE = "plate"
@@ -435,61 +437,58 @@ def cell_tags(mesh, patches):
 
 
 def write_vtu(mesh, patches, path):
-    """The mesh for ParaView: cell data patch_tag (see :func:`cell_tags`), element id, one 0/1 field per patch."""
-    import meshio
-
+    """The mesh for ParaView (formulation.fields): cell data patch_tag (see :func:`cell_tags`), element id, one
+    0/1 field per patch."""
     values, _ = cell_tags(mesh, patches)
-
     cover = element_patches(mesh, patches)
-    cell_data = {"patch_tag": [values], "element": [np.arange(mesh.num_elements)]}
+    cells = {"patch_tag": values, "element": np.arange(mesh.num_elements)}
     for p in patches:
-        cell_data[f"patch:{p.name}"] = [np.array([p.name in c for c in cover], dtype=np.int32)]
-    m = meshio.Mesh(np.column_stack([mesh.nodes, np.zeros(mesh.num_nodes)]), [("quad", mesh.elements)], cell_data=cell_data)
+        cells[f"patch:{p.name}"] = np.array([p.name in c for c in cover], dtype=np.int64)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    meshio.write(str(path), m, file_format="vtu")
+    write_grid(path.parent, path.stem, Grid(np.column_stack([mesh.nodes, np.zeros(mesh.num_nodes)]), mesh.elements), cells)
 
 
-def plot_mesh(mesh, scene, path):
-    """PNG of the mesh: cells coloured by patch stack, supported edges thick, points marked (matplotlib)."""
-    import matplotlib
+def tag_colours(values):
+    """{tag: RGB in [0, 1]}: light grey for the bare plate, then matplotlib's tab10 in tag order."""
+    from matplotlib import colormaps  # only for pictures (the FEniCSx back end imports this module)
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import PolyCollection
-    from matplotlib.patches import Patch as Swatch
+    tab = colormaps["tab10"]
+    used = sorted(set(np.asarray(values).tolist()))
+    return {t: ((0.93, 0.93, 0.93) if t == PLATE_TAG else tuple(tab((i - 1) % 10)[:3])) for i, t in enumerate(used)}
 
+
+def plot_mesh(mesh, scene, path, window=(1000, 800)):
+    """PNG of the mesh seen from above (pyvista, off-screen): cells coloured by patch stack with their edges,
+    clamped edges thick red, pinned thick blue, point loads and output points marked and named."""
     values, names = cell_tags(mesh, scene.patches)
     label = {t: n for n, t in names.items()}
-    used = sorted(set(values.tolist()))
-    cmap = plt.get_cmap("tab10")
-    colour = {t: ("#eeeeee" if t == PLATE_TAG else cmap((i - 1) % 10)) for i, t in enumerate(used)}
-    L, W = scene.length, scene.width
-    fig, ax = plt.subplots(figsize=(8, 8 * W / L + 1.2), dpi=120)
-    ax.add_collection(PolyCollection(mesh.nodes[mesh.elements], facecolors=[colour[t] for t in values],
-                                     edgecolors="k", linewidths=0.3))
-    for edge in scene.clamped + scene.pinned:
-        ids = mesh.nodes_on_edge(edge, L, W)
-        pts = mesh.nodes[ids][np.lexsort(mesh.nodes[ids].T[::-1])]
-        ax.plot(pts[:, 0], pts[:, 1], color="k", lw=4, ls="-" if edge in scene.clamped else "--")
-    for ld in scene.point_loads:
-        ax.plot(*ld.at, marker="v", color="k", ms=9)
-    for op in scene.outputs:
-        ax.plot(*op.at, marker="o", mfc="none", mec="k", ms=9)
-        ax.annotate(op.name, op.at, textcoords="offset points", xytext=(4, 4), fontsize=8)
-    ax.legend(handles=[Swatch(facecolor=colour[t], edgecolor="k", label=label[t]) for t in used],
-              loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=min(4, len(used)), fontsize=8)
-    ax.set_xlim(-0.02 * L, 1.02 * L)
-    ax.set_ylim(-0.02 * W, 1.02 * W)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x / m")
-    ax.set_ylabel("y / m")
-    ax.set_title(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes (thick line: clamped, dashed: pinned)", fontsize=9)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
+    colour = tag_colours(values)
+    pv, plotter = plotter_for(window)
+    try:
+        pts = np.column_stack([mesh.nodes, np.zeros(mesh.num_nodes)])
+        surf = pv.PolyData(pts, np.column_stack([np.full(mesh.num_elements, 4), mesh.elements]).ravel())
+        surf.cell_data["rgb"] = (255 * np.array([colour[t] for t in values])).astype(np.uint8)
+        plotter.add_mesh(surf, scalars="rgb", rgb=True, show_edges=True, edge_color="black", line_width=0.5, lighting=False)
+        L, W = scene.length, scene.width
+        for edge in scene.clamped + scene.pinned:
+            ids = mesh.nodes_on_edge(edge, L, W)
+            line = pts[ids][np.lexsort(mesh.nodes[ids].T[::-1])]
+            plotter.add_lines(np.repeat(line, 2, axis=0)[1:-1], color="red" if edge in scene.clamped else "blue", width=6)
+        marks = [(ld.at, "F") for ld in scene.point_loads] + [(op.at, op.name) for op in scene.outputs]
+        if marks:
+            plotter.add_point_labels(np.array([[x, y, 0.0] for (x, y), _ in marks]), [m for _, m in marks], point_size=10,
+                                     point_color="black", font_size=12, shape_opacity=0.6, always_visible=True)
+        legend = plotter.add_legend([[label[t], colour[t]] for t in sorted(colour)], size=(0.14, 0.04 * len(colour) + 0.02),
+                                    bcolor=(0.3, 0.3, 0.3), face="rectangle")  # entries in their colours
+        legend.SetPosition(0.855, 0.4)  # right of the plate (fill 0.7)
+        plotter.add_text(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes (red: clamped, blue: pinned)", font_size=10)
+        fit_camera(plotter, (0.0, L, 0.0, W, 0.0, 0.0), "top", fill=0.7)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        plotter.screenshot(str(path))
+    finally:
+        plotter.close()
 
 
 def write_mesh_files(scene, msh):

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from formulation import cli
+from formulation.fields import read_vtu
 from formulation.physics import shape
 from formulation.physics.scene import SceneError, parse_scene
 from meshes import mesh_for_scene
-from meshes.gmsh_mesh import axis_division, cell_tags, gmsh_mesh, read_msh
+from meshes.gmsh_mesh import axis_division, cell_tags, gmsh_mesh, read_msh, tag_colours
 from meshes.structured import element_patches, scene_mesh
 from verification.direct.model import System, build_model
 from verification.direct.run import run_direct
@@ -152,28 +153,40 @@ def test_cell_tags_and_msh_round_trip(three, tmp_path):
 
 
 def test_cli_mesh_writes_msh_vtu_png(tmp_path):
-    import meshio
-
     data = three_patch_data()
     path = tmp_path / "three.toml"
     path.write_text(_toml(data))
     out = tmp_path / "out" / "three.msh"
     assert cli.main(["mesh", str(path), "-o", str(out)]) == 0
     assert cli.main(["check", str(path)]) == 0
-    vtu = meshio.read(out.with_suffix(".vtu"))
+    points, _, fields, _ = read_vtu(out.with_suffix(".vtu"))
     scene = parse_scene(data)
     mesh = mesh_for_scene(scene)
-    values, _ = cell_tags(mesh, scene.patches)
-    assert np.array_equal(vtu.cell_data["patch_tag"][0], values)
-    assert np.allclose(vtu.points[:, :2], mesh.nodes, rtol=0, atol=1e-15)
-    png = out.with_suffix(".png").read_bytes()
-    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    values, names = cell_tags(mesh, scene.patches)
+    assert np.array_equal(fields["patch_tag"], values)
+    assert np.allclose(points[:, :2], mesh.nodes, rtol=0, atol=1e-15)
+    _assert_mesh_picture(out.with_suffix(".png"), tag_colours(values), names)
     assert read_msh(out).num_elements == mesh.num_elements
     # a structured scene goes through gmsh on the same grid
     assert cli.main(["mesh", str(CASE3A), "-o", str(tmp_path / "s.msh")]) == 0
     ref = scene_mesh(parse_scene(case3a_data()))
     back = read_msh(tmp_path / "s.msh")
     assert np.abs(back.nodes - ref.nodes).max() < 1e-15 and np.array_equal(back.elements, ref.elements)
+
+
+def _assert_mesh_picture(png, colours, names):
+    """The top view of plot_mesh (window 1000 x 800, the 0.6 x 0.4 plate filling 70 % of the fit): the pixels
+    at a point of each patch stack have that stack's colour (the most common of 7 x 7 pixels: cell edges are black)."""
+    imageio = pytest.importorskip("imageio.v3")
+    img = imageio.imread(png)[..., :3].astype(float) / 255
+    h, w = img.shape[:2]
+    half_h = max(0.4, 0.6 * h / w) / (2 * 0.7)
+    for (x, y), stack in (((0.05, 0.05), "plate"), ((0.16, 0.25), "act"), ((0.35, 0.08), "sens"), ((0.24, 0.14), "act+sens"),
+                          ((0.40, 0.32), "strip")):
+        col, row = int(round(w / 2 + (x - 0.3) / (2 * half_h) * h)), int(round(h / 2 - (y - 0.2) / (2 * half_h) * h))
+        patch, count = np.unique(img[row - 3:row + 4, col - 3:col + 4].reshape(-1, 3), axis=0, return_counts=True)
+        seen = patch[np.argmax(count)]
+        assert np.abs(seen - colours[names[stack]]).max() < 0.01, (stack, seen)  # 8-bit rounding: 0.002
 
 
 def _toml(data):

@@ -4,8 +4,12 @@ The state is gathered to rank 0 (no .pvtu pieces): every rank sends its owned ve
 index, coordinates, their 9 coordinates [r, r_x, r_y], the unknowns of formulation.fenicsx.dofs)
 and its owned cells (grid id, the global indices of their four vertices in paper order 1 (x0, y0),
 2 (x1, y0), 3 (x1, y1), 4 (x0, y1) read from the cell's coordinates, patch cover, first sensor slot).
-Rank 0 orders the cells by grid id (= element id of result.json), samples the cubic field finer
-than the cells (formulation.physics.sampling) and writes ``plate.vtu`` (statics) or ``plate.pvd``
+Each rank also evaluates the membrane strain and the curvature (the UFL kinematics of the solve,
+formulation.fenicsx.ufl_plate, as a compiled dolfinx Expression) at the sub-cell centres of its
+cells: the centres form a lattice symmetric under the square's symmetries, so one set of reference
+points serves every cell orientation, and each cell's values are put into paper order from its
+coordinates.  Rank 0 orders the cells by grid id (= element id of result.json), samples the cubic
+field finer than the cells (formulation.physics.sampling) and writes ``plate.vtu`` (statics) or ``plate.pvd``
 with one grid per recorded time (dynamics).  Where dolfinx has ADIOS2's VTXWriter (0.9) statics also
 writes ``plate.bp``, the displacement in P1 on the cells (collectively, dolfinx's own layout).
 """
@@ -16,11 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import ufl
 
 from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
+from formulation.fenicsx import ufl_plate as up
 from formulation.fields import Grid, cover_ids, write_grid, write_series
-from formulation.physics.sampling import sample_plate
+from formulation.physics.sampling import default_subdivisions, sample_plate
 
 
 @dataclass
@@ -74,27 +80,66 @@ def gather_plate(problem):
     return GatheredPlate(nodes, elements.astype(np.int64), lam, has, cover_ids([covers[i] for i in by_id]))
 
 
+def _centre_lattice(n):
+    """Sub-cell centres ((i + 1/2) / n, (j + 1/2) / n), i fastest: (n^2, 2)."""
+    t = (np.arange(n) + 0.5) / n
+    b, a = np.meshgrid(t, t, indexing="ij")
+    return np.column_stack([a.ravel(), b.ravel()])
+
+
+def _strain_expression(problem, n):
+    """The compiled [eps_m, kappa] (6 values) at the reference centre lattice, made once per problem and n."""
+    cache = problem.__dict__.setdefault("_strain_expressions", {})
+    if n not in cache:
+        r, _ = up.position(problem.u)
+        eps, kap = up.epsilon_m(r), up.kappa(r, problem.form, ufl.as_vector([0.0, 0.0, 1.0]))
+        cache[n] = fc.expression_at(ufl.as_vector([eps[0], eps[1], eps[2], kap[0], kap[1], kap[2]]), _centre_lattice(n),
+                                    problem.jit_options)
+    return cache[n]
+
+
+def centre_strains(problem, n):
+    """(owned cells, n^2, 6): membrane strain and curvature of the current state at each cell's sub-cell centres,
+    in the paper element's order (xi along +x fastest, from the cell's lower-left corner)."""
+    C = problem.mesh.num_owned
+    if C == 0:
+        return np.zeros((0, n * n, 6))
+    vals = fc.eval_expression(_strain_expression(problem, n), problem.dmesh, np.arange(C)).reshape(C, n * n, 6)
+    c = problem.mesh.corners  # (C, 4, 2), basix order: X = c0 + s (c1 - c0) + t (c2 - c0)
+    st = _centre_lattice(n)
+    X = c[:, None, 0] + st[None, :, :1] * (c[:, None, 1] - c[:, None, 0]) + st[None, :, 1:] * (c[:, None, 2] - c[:, None, 0])
+    lo, hi = c.min(axis=1)[:, None], c.max(axis=1)[:, None]
+    ij = np.floor((X - lo) / (hi - lo) * n).astype(np.int64)  # each centre's sub-cell in paper order
+    out = np.empty_like(vals)
+    np.put_along_axis(out, (ij[..., 1] * n + ij[..., 0])[..., None], vals, axis=1)
+    return out
+
+
 def local_state(problem, u):
-    """This rank's part of a state: its owned vertices' 9 coordinates and its cells' first-slot sensor voltage."""
+    """This rank's part of a state: its owned vertices' 9 coordinates, its cells' first-slot sensor voltage and
+    their centre strains (:func:`centre_strains` at the subdivision of the field files)."""
     problem.set_state(u)
     n = problem.layout.n_vertices
     nodal = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP).copy()
     volt = problem.u.x.array[problem.sensor_table[:, 0]].copy() if problem.mesh.num_owned else np.zeros(0)
-    return {"nodal": nodal, "sensor_voltage": volt}
+    return {"nodal": nodal, "sensor_voltage": volt, "strains": centre_strains(problem, default_subdivisions(problem.mesh.num_cells))}
 
 
 def gather_state(problem, plate, state):
-    """Rank 0: (nodal (N, 9) in global vertex order, sensor voltage per element (E,)); None elsewhere."""
+    """Rank 0: (nodal (N, 9) in global vertex order, sensor voltage per element (E,), centre strains (E n^2, 6)
+    in sub-cell order); None elsewhere."""
     glob, coords = _owned_vertices(problem)
-    parts = problem.comm.gather((glob[: len(coords)], state["nodal"], problem.mesh.cell_ids, state["sensor_voltage"]), root=0)
+    parts = problem.comm.gather((glob[: len(coords)], state["nodal"], problem.mesh.cell_ids, state["sensor_voltage"],
+                                 state["strains"]), root=0)
     if problem.comm.rank:
         return None
     nodal = np.zeros((len(plate.nodes), dx.NCOMP))
-    for g, q, _, _ in parts:
+    for g, q, *_ in parts:
         nodal[g] = q
-    ids = np.concatenate([p[2] for p in parts])
-    volt = np.concatenate([p[3] for p in parts])[np.argsort(ids)]
-    return nodal, volt
+    by_id = np.argsort(np.concatenate([p[2] for p in parts]))
+    volt = np.concatenate([p[3] for p in parts])[by_id]
+    strains = np.concatenate([p[4] for p in parts])[by_id]
+    return nodal, volt, strains.reshape(-1, 6)
 
 
 def field_grid(plate):
@@ -105,9 +150,11 @@ def field_grid(plate):
     return sp, grid
 
 
-def frame_fields(sp, nodal, volt):
-    """The fields of one state on the sampled grid: displacement (points), sensor voltage (sub-cells)."""
-    return {"displacement": sp.displacement(nodal), "sensor_voltage": volt[sp.element]}
+def frame_fields(sp, nodal, volt, strains):
+    """The fields of one state on the sampled grid: displacement (points); sensor voltage, membrane strain and
+    curvature (sub-cells)."""
+    return {"displacement": sp.displacement(nodal), "sensor_voltage": volt[sp.element],
+            "membrane_strain": strains[:, :3], "curvature": strains[:, 3:]}
 
 
 def write_static_fields(problem, u, out_dir):

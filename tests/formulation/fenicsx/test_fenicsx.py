@@ -271,8 +271,8 @@ def test_parse_petsc_options():
 
 # --------------------------------------------------------------------------- outputs
 def test_field_files_of_both_back_ends_are_the_same_grid_and_numbers():
-    """A random state sampled for the field files: the FEniCSx back end's gathered grid, displacement and
-    sensor voltage = the direct back end's (the same sampling from two numberings), to round-off."""
+    """A random state sampled for the field files: the FEniCSx back end's gathered grid, displacement, sensor
+    voltage, membrane strain and curvature (its UFL kinematics) = the direct back end's, to round-off."""
     scene = coarse("case3a")
     model = build_model(scene)
     system = System(model, reduced=False)
@@ -289,6 +289,8 @@ def test_field_files_of_both_back_ends_are_the_same_grid_and_numbers():
     assert all(np.array_equal(grid_f.constant[k], grid_d.constant[k]) for k in ("element", "laminated", "has_sensor", "cover"))
     assert np.abs(got["displacement"] - want["displacement"]).max() < 1e-14
     assert np.array_equal(got["sensor_voltage"], want["sensor_voltage"]) and grid_d.constant["has_sensor"].sum() == 2 * sp_d.subdivisions**2
+    for name in ("membrane_strain", "curvature"):  # UFL at the sub-cell centres = the direct kinematics
+        assert np.abs(got[name] - want[name]).max() < 1e-12 * np.abs(want[name]).max(), name  # measured 7e-14
 
 
 def test_cli_fenicsx_backend(tmp_path, capsys):

@@ -1,7 +1,7 @@
 """``ancf-plate show``: the deformed plate of a result directory in pyvista, coloured by a field.
 
 Reads the field files of formulation.fields (``plate.vtu`` of a static run, ``plate.pvd`` of a dynamic
-one), moves every point by ``scale`` times its ``displacement`` and colours the surface by a field:
+one, else ``modes.pvd``: ``--step`` picks a mode), moves every point by ``scale`` times its ``displacement`` and colours the surface by a field:
 
     displacement (magnitude, m), ux, uy, uz      point data
     sensor_voltage (V), laminated, has_sensor, element, cover       cell data
@@ -45,11 +45,11 @@ class Shown:
 
 
 def field_files(result_dir):
-    """plate.pvd or plate.vtu of a result directory (SceneError naming the problem)."""
+    """plate.pvd, plate.vtu or modes.pvd (mode shapes) of a result directory (SceneError naming the problem)."""
     d = Path(result_dir)
     if not d.is_dir():
         raise SceneError(f"show: {result_dir} is not a directory")
-    for name in ("plate.pvd", "plate.vtu"):
+    for name in ("plate.pvd", "plate.vtu", "modes.pvd"):
         if (d / name).is_file():
             return d / name
     raise SceneError(f"show: {result_dir} has no field file (plate.vtu or plate.pvd: a finished `ancf-plate run --out`)")

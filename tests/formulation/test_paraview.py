@@ -103,8 +103,12 @@ def test_paraview_reads_warps_and_colours_every_field(probed, kind):
             assert _close(a["ranges"], np.column_stack([arr.min(0), arr.max(0)]), scale), name
             mag = np.linalg.norm(arr, axis=1)
             assert _close(a["magnitude"], [mag.min(), mag.max()] if arr.shape[1] > 1 else [arr.min(), arr.max()], scale)
-            assert _close(fr["colour"][name], a["magnitude"], scale), name  # coloured over the field's range
-            _assert_picture(fr["png"][name], varies=np.ptp(arr) > 1e-12 * scale)
+            varies = np.ptp(arr) > 1e-12 * scale
+            if varies:  # coloured over the field's range
+                assert _close(fr["colour"][name], a["magnitude"], scale), name
+            else:  # a constant field: ParaView widens the colour range around it
+                assert fr["colour"][name][0] <= a["magnitude"][0] <= fr["colour"][name][1], name
+            _assert_picture(fr["png"][name], varies)
         assert size > 0
 
 

@@ -46,9 +46,9 @@ def _axis_sources(scene, axis):
     extent = scene.length if axis == 0 else scene.width
     name = "xy"[axis]
     out = [(0.0, "plate", "plate"), (extent, "plate.length" if axis == 0 else "plate.width", "plate")]
-    for k, p in enumerate(scene.patches):
-        lo, hi = p.x if axis == 0 else p.y
-        out += [(lo, f"patches[{k}].{name}", "patch"), (hi, f"patches[{k}].{name}", "patch")]
+    # patch edges, pressure-region edges, line-load span ends (Scene.grid_lines), then the fixed nodes
+    out += [(v, key, "patch") for key, a, v in scene.grid_lines() if a == axis]
+    out += [(at[axis], key, "point") for key, at in scene.grid_nodes()]
     if scene.mesh.snap_points:
         for k, ld in enumerate(scene.point_loads):
             out.append((ld.at[axis], f"loads.point[{k}].at", "point"))

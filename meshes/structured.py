@@ -110,26 +110,31 @@ def patch_elements(mesh, patch):
     return np.flatnonzero((c[:, 0] > patch.x[0]) & (c[:, 0] < patch.x[1]) & (c[:, 1] > patch.y[0]) & (c[:, 1] < patch.y[1]))
 
 
-def check_patches_on_edges(patches, xs, ys):
-    """On a structured grid every patch boundary must be a grid line."""
-    for k, p in enumerate(patches):
-        for key, bounds, lines in (("x", p.x, xs), ("y", p.y, ys)):
-            tol = 1e-9 * (lines[-1] - lines[0])
-            for v in bounds:
-                if np.min(np.abs(lines - v)) > tol:
-                    step = (lines[-1] - lines[0]) / (len(lines) - 1)
-                    raise SceneError(
-                        f"patches[{k}].{key}: {v:g} is not on an element edge of the structured "
-                        f"{len(xs) - 1} x {len(ys) - 1} mesh (edges every {step:g} m); move it, refine the mesh, "
-                        "or use the gmsh mesher ([mesh] mesher = \"gmsh\"), which lifts this limit"
-                    )
+def check_patches_on_edges(scene, xs, ys):
+    """On a structured grid every patch boundary (and pressure-region edge, line-load span end:
+    Scene.grid_lines) must be a grid line, and every fixed point (Scene.grid_nodes) a node."""
+    lines = (xs, ys)
+    for key, axis, v in scene.grid_lines():
+        _check_on_line(key, v, lines[axis], len(xs) - 1, len(ys) - 1)
+    for key, at in scene.grid_nodes():
+        for axis in (0, 1):
+            _check_on_line(key, at[axis], lines[axis], len(xs) - 1, len(ys) - 1, "a node")
+
+
+def _check_on_line(key, v, lines, nx, ny, what="an element edge"):
+    tol = 1e-9 * (lines[-1] - lines[0])
+    if np.min(np.abs(lines - v)) > tol:
+        step = (lines[-1] - lines[0]) / (len(lines) - 1)
+        raise SceneError(
+            f"{key}: {v:g} is not on {what} of the structured {nx} x {ny} mesh (edges every {step:g} m); "
+            "move it, refine the mesh, or use the gmsh mesher ([mesh] mesher = \"gmsh\"), which lifts this limit")
 
 
 def scene_mesh(scene):
     """The structured mesh of a scene, with the patch-on-edge check."""
     xs = np.linspace(0.0, scene.length, scene.mesh.nx + 1)
     ys = np.linspace(0.0, scene.width, scene.mesh.ny + 1)
-    check_patches_on_edges(scene.patches, xs, ys)
+    check_patches_on_edges(scene, xs, ys)
     return grid_mesh(xs, ys)
 
 

@@ -13,7 +13,7 @@ each trial alpha the minimiser of the quadratic through Pi(u), the slope and the
 kept in [0.1, 0.5] times the last one.  The full step is kept when du is no descent direction
 (an indefinite tangent: backtracking along it cannot lower Pi) and when no trial in MAX_TRIALS
 decreases Pi.  Scenes with open-circuit sensors are a saddle point in the sensor voltages, not a
-minimum of Pi: the back ends take full steps there (:func:`applies`).
+minimum of Pi, and follower pressures have no potential: the back ends take full steps there (:func:`applies`).
 
 Why only blow-ups (measured on the direct back end, Newton iterations / cut-backs, plain -> with
 backtracking on every rise): paper case 1 75/0 -> 154/3, elastica PL^2/EI = 5 (32 el.) 99/0 ->
@@ -44,9 +44,10 @@ def raises(pi0, pi1, slope=0.0):
     return not math.isfinite(pi1) or pi1 - pi0 > max(RISE_RTOL * (abs(pi0) + abs(pi1)), RISE_SLOPES * abs(slope))
 
 
-def applies(num_voltages):
-    """The line search applies to problems without sensor-voltage unknowns (a minimum of Pi, not a saddle)."""
-    return num_voltages == 0
+def applies(num_voltages, follower=False):
+    """The line search applies to problems without sensor-voltage unknowns (a minimum of Pi, not a saddle)
+    and without follower loads (non-conservative: no potential to decrease)."""
+    return num_voltages == 0 and not follower
 
 
 def step_length(energy_at, pi0, pi1, slope):

@@ -75,15 +75,17 @@ def plate_mesh(scene, comm=None):
 
 
 def check_patches_on_grid(scene):
-    """On dolfinx's nx x ny rectangle mesh every patch boundary must be a grid line."""
-    for k, p in enumerate(scene.patches):
-        for key, bounds, extent, n in (("x", p.x, scene.length, scene.mesh.nx), ("y", p.y, scene.width, scene.mesh.ny)):
-            for v in bounds:
-                if abs(v * n / extent - round(v * n / extent)) > 1e-9 * n:
-                    raise SceneError(
-                        f"patches[{k}].{key}: {v:g} is not on an element edge of the structured {scene.mesh.nx} x "
-                        f"{scene.mesh.ny} mesh (edges every {extent / n:g} m); move it, refine the mesh, or use the "
-                        "gmsh mesher ([mesh] mesher = \"gmsh\"), which lifts this limit")
+    """On dolfinx's nx x ny rectangle mesh every patch boundary, pressure-region edge and line-load span end
+    (Scene.grid_lines) must be a grid line, and every fixed point (Scene.grid_nodes) a vertex."""
+    n, extent = (scene.mesh.nx, scene.mesh.ny), (scene.length, scene.width)
+    items = [(key, axis, v, "an element edge") for key, axis, v in scene.grid_lines()]
+    items += [(key, axis, at[axis], "a node") for key, at in scene.grid_nodes() for axis in (0, 1)]
+    for key, axis, v, what in items:
+        if abs(v * n[axis] / extent[axis] - round(v * n[axis] / extent[axis])) > 1e-9 * n[axis]:
+            raise SceneError(
+                f"{key}: {v:g} is not on {what} of the structured {scene.mesh.nx} x {scene.mesh.ny} mesh (edges "
+                f"every {extent[axis] / n[axis]:g} m); move it, refine the mesh, or use the gmsh mesher "
+                "([mesh] mesher = \"gmsh\"), which lifts this limit")
 
 
 def centre_cover(scene, centres):

@@ -73,6 +73,53 @@ class PointLoad:
 
 
 @dataclass(frozen=True)
+class PressureLoad:
+    """[[loads.pressure]]: ``value`` Pa over the region x by y; dead (along +z of the reference) or follower
+    (work p (r_x x r_y).dr per unit reference area)."""
+
+    value: float
+    x: tuple
+    y: tuple
+    follower: bool = False
+    history: str = "constant"
+
+
+@dataclass(frozen=True)
+class LineLoad:
+    """[[loads.line]]: a dead force per unit length (N/m) on an edge, over ``span`` along it."""
+
+    edge: str
+    span: tuple
+    force: tuple
+    history: str = "constant"
+
+
+#: the components a [[boundary.fix]] can name, and their index in r
+FIX_COMPONENTS = ("ux", "uy", "uz")
+
+
+@dataclass(frozen=True)
+class Fix:
+    """[[boundary.fix]]: components (indices into r) fixed on an edge or at a node, each at its prescribed
+    displacement (m, ramped with the load factor; 0 when none is given)."""
+
+    components: tuple
+    displacement: tuple
+    edge: str | None = None
+    at: tuple | None = None
+
+    def coordinates(self):
+        """The nodal coordinates (3 * kind + component) it fixes: r, and on an edge also the derivative along
+        it (r_y on x = 0 / L, r_x on y = 0 / W), which the edge's fixed r determines."""
+        kinds = (0,) if self.edge is None else (0, 2) if self.edge.startswith("x") else (0, 1)
+        return tuple(3 * k + c for k in kinds for c in self.components)
+
+    def prescribed(self):
+        """{coordinate: displacement at full load} of the nonzero prescribed values (the r components)."""
+        return {c: d for c, d in zip(self.components, self.displacement, strict=True) if d != 0.0}
+
+
+@dataclass(frozen=True)
 class OutputPoint:
     name: str
     at: tuple
@@ -141,6 +188,11 @@ class Scene:
     analysis: Analysis
     outputs: tuple
     histories: dict = field(default_factory=dict)
+    pressure_loads: tuple = ()
+    line_loads: tuple = ()
+    fixes: tuple = ()
+    gravity: tuple | None = None  # (gx, gy, gz) m/s^2
+    gravity_history: str = "constant"
     path: str = ""
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -151,6 +203,31 @@ class Scene:
     @property
     def has_sensors(self):
         return any(lay.role == "sensor" for p in self.patches for lay in p.top + p.bottom)
+
+    @property
+    def has_follower(self):
+        """A follower pressure makes the tangent unsymmetric: no solver may assume symmetry."""
+        return any(p.follower for p in self.pressure_loads)
+
+    @property
+    def has_prescribed(self):
+        return any(f.prescribed() for f in self.fixes)
+
+    def grid_lines(self):
+        """(key path, axis, value) of every line a structured mesh must have as an element edge and the gmsh
+        mesher meshes along: patch edges, pressure-region edges, line-load span ends."""
+        out = []
+        for name, items in (("patches", self.patches), ("loads.pressure", self.pressure_loads)):
+            for k, p in enumerate(items):
+                out += [(f"{name}[{k}].x", 0, v) for v in p.x] + [(f"{name}[{k}].y", 1, v) for v in p.y]
+        for k, ld in enumerate(self.line_loads):
+            axis = 1 if ld.edge.startswith("x") else 0
+            out += [(f"loads.line[{k}].span", axis, v) for v in ld.span]
+        return out
+
+    def grid_nodes(self):
+        """(key path, (x, y)) of every point that must be a mesh node: the [[boundary.fix]] at points."""
+        return [(f"boundary.fix[{k}].at", f.at) for k, f in enumerate(self.fixes) if f.at is not None]
 
     def history(self, name):
         """The History called ``name`` ("constant" is always defined)."""
@@ -351,18 +428,21 @@ def parse_scene(data, path=""):
     base = _base(data["laminate"], materials)
     patches = _patches(data.get("patches", []), materials, L, W)
     mesh = _mesh_spec(data["mesh"])
-    supports = _boundary(data.get("boundary", {}))
+    supports = _boundary(data.get("boundary", {}), L, W)
     histories = _histories(data.get("histories", {}))
-    point_loads = _loads(data.get("loads", {}), L, W)
+    loads = _loads(data.get("loads", {}), L, W)
     analysis = _analysis(data.get("analysis", {}))
-    _check_histories(analysis, patches, point_loads, histories, materials, base)
+    _check_histories(analysis, patches, loads, histories, materials, base)
+    _check_prescribed(analysis, supports["fix"])
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
-    _check_supported_and_loaded(supports, point_loads, patches)
+    _check_supported_and_loaded(supports, loads, patches)
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
-        mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
-        analysis=analysis, outputs=tuple(outputs), histories=histories, path=str(path), raw=data,
+        mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(loads["point"]),
+        analysis=analysis, outputs=tuple(outputs), histories=histories, pressure_loads=tuple(loads["pressure"]),
+        line_loads=tuple(loads["line"]), fixes=tuple(supports["fix"]), gravity=loads["gravity"],
+        gravity_history=loads["gravity_history"], path=str(path), raw=data,
     )
 
 
@@ -421,16 +501,47 @@ def _patches(raw, materials, L, W):
     return patches
 
 
-def _boundary(tab):
-    """[boundary]: {"clamped": edges, "pinned": edges}."""
-    _check_keys(tab, ("clamped", "pinned"), "boundary")
+def _boundary(tab, L, W):
+    """[boundary]: {"clamped": edges, "pinned": edges, "fix": [Fix]}."""
+    _check_keys(tab, ("clamped", "pinned", "fix"), "boundary")
     supports = {}
     for kind in ("clamped", "pinned"):
         edges = tab.get(kind, [])
         if not isinstance(edges, list) or any(not isinstance(e, str) or e not in EDGES for e in edges):
             raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {short_repr(edges)}")
         supports[kind] = tuple(edges)
+    supports["fix"] = [_fix(t, f"boundary.fix[{i}]", L, W) for i, t in enumerate(_array_of_tables(tab, "fix", "boundary"))]
     return supports
+
+
+def _fix(tab, where, L, W):
+    """One [[boundary.fix]]: an edge or a node, components, optional prescribed displacements."""
+    _check_keys(tab, ("edge", "at", "components", "displacement"), where, required=("components",))
+    if ("edge" in tab) == ("at" in tab):
+        raise SceneError(f"{where}: give either edge or at (a node), not {'both' if 'edge' in tab else 'neither'}")
+    edge = _choice(tab, "edge", where, EDGES, None) if "edge" in tab else None
+    at = _point_on_plate(tab, "at", where, L, W) if "at" in tab else None
+    names = tab["components"]
+    if not isinstance(names, list) or not names or any(not isinstance(c, str) for c in names):
+        raise SceneError(f"{where}.components: must be a non-empty list of {', '.join(map(repr, FIX_COMPONENTS))}, "
+                         f"got {short_repr(names)}")
+    for k, c in enumerate(names):
+        if c not in FIX_COMPONENTS:
+            raise SceneError(f"{where}.components[{k}]: unknown component {short_repr(c)} (one of "
+                             f"{', '.join(map(repr, FIX_COMPONENTS))})")
+    if len(set(names)) != len(names):
+        raise SceneError(f"{where}.components: {short_repr(names)} names a component twice")
+    comps = tuple(FIX_COMPONENTS.index(c) for c in names)
+    disp = _vector(tab, "displacement", where, len(comps)) if "displacement" in tab else (0.0,) * len(comps)
+    return Fix(comps, disp, edge, at)
+
+
+def _check_prescribed(analysis, fixes):
+    """Prescribed displacements ramp with the load factor: statics only."""
+    for i, f in enumerate(fixes):
+        if f.prescribed() and analysis.kind != "static":
+            raise SceneError(f"boundary.fix[{i}].displacement: prescribed displacements are for static analyses "
+                             "(they ramp with the load factor)")
 
 
 def _histories(raw):
@@ -451,15 +562,48 @@ def _histories(raw):
 
 
 def _loads(tab, L, W):
-    """[[loads.point]]: the list of PointLoad (on the plate)."""
-    _check_keys(tab, ("point",), "loads")
-    point_loads = []
+    """[loads]: {"point": [PointLoad], "pressure": [PressureLoad], "line": [LineLoad], "gravity": (g) or None,
+    "gravity_history": name}."""
+    _check_keys(tab, ("point", "pressure", "line", "gravity", "gravity_history"), "loads")
+    out = {"point": [], "pressure": [], "line": []}
     for i, ld in enumerate(_array_of_tables(tab, "point", "loads")):
         where = f"loads.point[{i}]"
         _check_keys(ld, ("at", "force", "history"), where, required=("at", "force"))
-        history = _name(ld, "history", where, "constant", what="the name of a [histories] table")
-        point_loads.append(PointLoad(_point_on_plate(ld, "at", where, L, W), _vector(ld, "force", where, 3), history))
-    return point_loads
+        history = _history_name(ld, where)
+        out["point"].append(PointLoad(_point_on_plate(ld, "at", where, L, W), _vector(ld, "force", where, 3), history))
+    for i, ld in enumerate(_array_of_tables(tab, "pressure", "loads")):
+        out["pressure"].append(_pressure(ld, f"loads.pressure[{i}]", L, W))
+    for i, ld in enumerate(_array_of_tables(tab, "line", "loads")):
+        out["line"].append(_line_load(ld, f"loads.line[{i}]", L, W))
+    out["gravity"] = _vector(tab, "gravity", "loads", 3) if "gravity" in tab else None
+    if "gravity_history" in tab and "gravity" not in tab:
+        raise SceneError("loads.gravity_history: there is no loads.gravity")
+    out["gravity_history"] = _name(tab, "gravity_history", "loads", "constant", what="the name of a [histories] table")
+    return out
+
+
+def _history_name(tab, where):
+    return _name(tab, "history", where, "constant", what="the name of a [histories] table")
+
+
+def _pressure(tab, where, L, W):
+    """One [[loads.pressure]]: value, region (default the plate), follower, history."""
+    _check_keys(tab, ("value", "x", "y", "follower", "history"), where, required=("value",))
+    follower = tab.get("follower", False)
+    if not isinstance(follower, bool):
+        raise SceneError(f"{where}.follower: must be true or false, got {short_repr(follower)}")
+    x = _interval(tab, "x", where, 0.0, L) if "x" in tab else (0.0, L)
+    y = _interval(tab, "y", where, 0.0, W) if "y" in tab else (0.0, W)
+    return PressureLoad(_number(tab, "value", where), x, y, follower, _history_name(tab, where))
+
+
+def _line_load(tab, where, L, W):
+    """One [[loads.line]]: edge, span along it (default the whole edge), force per length, history."""
+    _check_keys(tab, ("edge", "span", "force", "history"), where, required=("edge", "force"))
+    edge = _choice(tab, "edge", where, EDGES, None)
+    extent = W if edge.startswith("x") else L
+    span = _interval(tab, "span", where, 0.0, extent) if "span" in tab else (0.0, extent)
+    return LineLoad(edge, span, _vector(tab, "force", where, 3), _history_name(tab, where))
 
 
 #: bounds of the [analysis] integers (far above any use; a run within them ends in reasonable time)
@@ -517,12 +661,15 @@ def _check_stack_resolution(base, patches):
                                      f"{total:g} m (laminate.base.thickness {base.thickness:g} m); the layer cannot be resolved")
 
 
-def _check_supported_and_loaded(supports, point_loads, patches):
+def _check_supported_and_loaded(supports, loads, patches):
     """A static solution needs a support, and something must load the plate."""
-    if not supports["clamped"] and not supports["pinned"]:
+    if not supports["clamped"] and not supports["pinned"] and not supports["fix"]:
         raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
-    if not point_loads and not any(lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
-        raise SceneError("loads: the scene has neither point loads nor actuator voltages")
+    loaded = loads["point"] or loads["pressure"] or loads["line"] or loads["gravity"] is not None
+    if not loaded and not any(f.prescribed() for f in supports["fix"]) and not any(
+            lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
+        raise SceneError("loads: the scene has no loads (point, pressure, line, gravity), prescribed displacements "
+                         "or actuator voltages")
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
@@ -568,9 +715,12 @@ def _dynamic_settings(an):
     return out
 
 
-def _check_histories(analysis, patches, point_loads, histories, materials, base):
-    """Histories must exist and belong to dynamic scenes; dynamics needs every layer's density."""
-    refs = [(f"loads.point[{i}].history", ld.history) for i, ld in enumerate(point_loads)]
+def _check_histories(analysis, patches, loads, histories, materials, base):
+    """Histories must exist and belong to dynamic scenes; dynamics and gravity need every layer's density."""
+    refs = [(f"loads.{kind}[{i}].history", ld.history) for kind in ("point", "pressure", "line")
+            for i, ld in enumerate(loads[kind])]
+    if loads["gravity"] is not None:
+        refs.append(("loads.gravity_history", loads["gravity_history"]))
     for i, p in enumerate(patches):
         for side in ("top", "bottom"):
             for lay in getattr(p, side):
@@ -581,11 +731,12 @@ def _check_histories(analysis, patches, point_loads, histories, materials, base)
             raise SceneError(f"{where}: time histories need [analysis] kind = \"dynamic\"")
         if name != "constant" and name not in histories:
             raise SceneError(f"{where}: unknown history {name!r} (defined: {', '.join(histories) or 'none'})")
-    if analysis.kind == "dynamic":
+    if analysis.kind == "dynamic" or loads["gravity"] is not None:
         used = {base.material} | {lay.material for p in patches for lay in p.top + p.bottom}
+        why = "a dynamic analysis" if analysis.kind == "dynamic" else "loads.gravity (the weight of every layer)"
         for name in sorted(used):
             if materials[name].density is None:
-                raise SceneError(f"materials.{name}.density: required for a dynamic analysis")
+                raise SceneError(f"materials.{name}.density: required for {why}")
 
 
 MESHERS = ("structured", "gmsh")

@@ -42,6 +42,11 @@ class Loads:
     def forces(self, t):
         return sum((self.scene.history(h)(t) * f for h, f in self.model.load_groups.items()), np.zeros(self.model.num_q))
 
+    def followers(self, t):
+        """(E,) follower pressures at time t."""
+        return sum((self.scene.history(h)(t) * p for h, p in self.model.follower_groups.items()),
+                   np.zeros(self.model.mesh.num_elements))
+
     def actuators(self, t):
         E = self.model.mesh.num_elements
         n, m, w = np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)
@@ -91,7 +96,8 @@ class DirectDynamics:
 
     def residual(self, u, t, tangent=None):
         """dPi/du (u; t) - F(t); with ``tangent`` (k, m, c) also K_eff = k K + m M + c C, kept for factor()."""
-        R, K = self.system.residual(u, 1.0, tangent=tangent is not None, act=self.loads.actuators(t), f_ext=self.loads.forces(t))
+        R, K = self.system.residual(u, 1.0, tangent=tangent is not None, act=self.loads.actuators(t), f_ext=self.loads.forces(t),
+                                    follow=self.loads.followers(t))
         if tangent is not None:
             self.K = tangent.k * K + tangent.m * self.M + (tangent.c * self.C if self.C is not None else 0.0)
         return R
@@ -118,7 +124,8 @@ class DirectDynamics:
     def consistent_voltages(self, u):
         """Sensor voltages consistent with the shape u at t = 0: K_pp dphi = -R_p."""
         if self.num_phi:
-            R, K = self.system.residual(u, 1.0, act=self.loads.actuators(0.0), f_ext=self.loads.forces(0.0))
+            R, K = self.system.residual(u, 1.0, act=self.loads.actuators(0.0), f_ext=self.loads.forces(0.0),
+                                        follow=self.loads.followers(0.0))
             u[self.nf:] += np.atleast_1d(spla.spsolve(K[self.nf:, self.nf:].tocsc(), -R[self.nf:]))
         return u
 

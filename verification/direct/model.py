@@ -27,6 +27,7 @@ from formulation.physics.section_data import cover_data
 from meshes import element_patches, mesh_for_scene
 from verification.direct import kernels_numba
 from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi
+from verification.direct.loads import dead_load_groups, element_pressures, follower_kernels, supported_coordinates
 
 DERIVS = ("x", "y", "xx", "yy", "xy")  # the blocks of g, in order
 
@@ -67,6 +68,13 @@ class Model:
     # per time history (dynamics): history name -> (n_act, m_act, w_act) and -> nodal forces
     actuator_groups: dict = field(default_factory=dict)
     load_groups: dict = field(default_factory=dict)
+    prescribed: dict = field(default_factory=dict)  # fixed q DOF -> prescribed displacement at full load
+    follower_groups: dict = field(default_factory=dict)  # history -> (E,) follower pressure at full load
+
+    @property
+    def p_follow(self):
+        """(E,) the follower pressures at full load (all histories at factor 1)."""
+        return sum(self.follower_groups.values(), np.zeros(self.mesh.num_elements))
 
     # The basis at the Gauss points is computed on first use (the FEniCSx back end, which tabulates
     # its own, never builds it: 76 floats per point, ~30 kB per element with 5 x 5 points).
@@ -157,12 +165,7 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
     q0[:, 7] = 1.0
     q0 = q0.ravel()
 
-    fixed = []
-    for edge in scene.clamped:
-        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(9)).ravel())
-    for edge in scene.pinned:
-        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(3)).ravel())
-    fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=int)
+    fixed, prescribed = supported_coordinates(scene, mesh)
 
     f_ext = np.zeros(9 * mesh.num_nodes)
     load_groups = {}
@@ -173,9 +176,14 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
         np.add.at(f_ext, dofs, vals[:, None] * np.asarray(load.force)[None, :])
         np.add.at(load_groups.setdefault(load.history, np.zeros(9 * mesh.num_nodes)), dofs, vals[:, None] * np.asarray(load.force)[None, :])
 
-    return Model(scene, mesh, form, sign, quadrature or scene.analysis.quadrature, A, B, D, n_act, m_act, w_act, cs, zs, ks,
-                 sensor_dof, electrodes, sections, cover, q0, fixed, f_ext,
-                 actuator_groups=actuator_groups, load_groups=load_groups)
+    model = Model(scene, mesh, form, sign, quadrature or scene.analysis.quadrature, A, B, D, n_act, m_act, w_act, cs, zs,
+                  ks, sensor_dof, electrodes, sections, cover, q0, fixed, f_ext,
+                  actuator_groups=actuator_groups, load_groups=load_groups, prescribed=prescribed,
+                  follower_groups=element_pressures(mesh, scene.pressure_loads, follower=True))
+    for h, F in dead_load_groups(scene, model).items():  # pressures, gravity, line loads (verification.direct.loads)
+        model.f_ext += F
+        load_groups[h] = load_groups.get(h, 0.0) + F
+    return model
 
 
 def element_mass(model):
@@ -319,6 +327,14 @@ class System:
         sdofs = np.where(model.sensor_dof >= 0, model.sensor_dof + self.nf, -1)
         self.edofs = edofs
         self.assembler = Assembler(np.concatenate([number[edofs], sdofs], axis=1), self.size)
+        self.q_fixed = model.q0.copy()  # the supported coordinates' values (prescribe() moves them)
+        self._prescribed = np.array(sorted(model.prescribed), dtype=int)
+        self._prescribed_values = np.array([model.prescribed[k] for k in self._prescribed], dtype=float)
+
+    def prescribe(self, lam):
+        """Move the prescribed coordinates to q0 + lam d (the load factor of the next solve)."""
+        if len(self._prescribed):
+            self.q_fixed[self._prescribed] = self.model.q0[self._prescribed] + lam * self._prescribed_values
 
     @property
     def q_mask(self):
@@ -327,7 +343,7 @@ class System:
 
     def split(self, u):
         """Full coordinates q (9 * nodes) and voltages phi from an unknown vector."""
-        q = self.model.q0.copy()
+        q = self.q_fixed.copy()
         q[self.free] = u[: self.nf]
         return q, u[self.nf:]
 
@@ -347,15 +363,22 @@ class System:
         q, _ = self.split(u)
         return e.sum() - (lam * self.model.f_ext if f_ext is None else f_ext) @ q
 
-    def residual(self, u, lam, tangent=True, act=None, f_ext=None):
-        """R = dPi/du and (optionally) K = d2Pi/du2 as CSR (loads as in :meth:`energy`)."""
-        R, K, _ = self.residual_and_energy(u, lam, tangent, act, f_ext)
+    def residual(self, u, lam, tangent=True, act=None, f_ext=None, follow=None):
+        """R = dPi/du and (optionally) K = d2Pi/du2 as CSR (loads as in :meth:`energy`; follower pressures
+        lam p_follow, or ``follow`` (E,) when given, add their non-conservative force and tangent)."""
+        R, K, _ = self.residual_and_energy(u, lam, tangent, act, f_ext, follow)
         return R, K
 
-    def residual_and_energy(self, u, lam, tangent=True, act=None, f_ext=None):
-        """(R, K or None, Pi) at u: the element kernels give the energy with the forces."""
+    def residual_and_energy(self, u, lam, tangent=True, act=None, f_ext=None, follow=None):
+        """(R, K or None, Pi) at u: the element kernels give the energy with the forces (the follower
+        pressures have no potential: Pi leaves them out)."""
         qe, phie = self.element_state(u)
         e, fe, Ke = element_kernels(self.model, qe, phie, lam, tangent=tangent, act=act)
+        if self.model.follower_groups:
+            ff, Kf = follower_kernels(self.model, qe, lam * self.model.p_follow if follow is None else follow, tangent)
+            fe[:, :36] += ff
+            if tangent:
+                Ke[:, :36, :36] += Kf
         f = lam * self.model.f_ext if f_ext is None else f_ext
         R = self.assembler.vector(fe)
         R[: self.nf] -= f[self.free]

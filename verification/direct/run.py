@@ -100,7 +100,8 @@ def initial_static_state(scene, model, progress):
     """Static equilibrium under the loads and voltages at t = 0 (for initial = "static")."""
     loads = Loads(scene, model)
     n, m, w = loads.actuators(0.0)
-    static_model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w)
+    static_model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w,
+                                       follower_groups={"constant": loads.followers(0.0)} if model.follower_groups else {})
     static_scene = dataclasses.replace(scene, analysis=dataclasses.replace(scene.analysis, kind="static"))
     return solve_static(static_scene, static_model, progress=progress).u
 

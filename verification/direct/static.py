@@ -48,10 +48,11 @@ class LinearSolver:
     MAX_BAND = 64
     MUMPS_FROM = 0  # unknowns
 
-    def __init__(self, mumps_from=None):
+    def __init__(self, mumps_from=None, symmetric=True):
         self.perm = None
         self.mumps_from = self.MUMPS_FROM if mumps_from is None else mumps_from
         self.mumps = None
+        self.symmetric = symmetric  # False (a follower load): MUMPS LU instead of LDL^T
 
     def solve(self, K, rhs):
         if self.perm is None:
@@ -60,7 +61,7 @@ class LinearSolver:
             self.band = int(np.abs(Kp.row - Kp.col).max(initial=0))
         if self.band > self.MAX_BAND and K.shape[0] >= self.mumps_from and _mumps_available():
             if self.mumps is None:
-                self.mumps = MumpsLDLT()
+                self.mumps = MumpsLDLT(self.symmetric)
             return self.mumps.solve(K, rhs)
         if self.band > self.MAX_BAND:
             return spla.spsolve(K.tocsc(), rhs)
@@ -90,8 +91,9 @@ class MumpsLDLT:
     LDL^T instead of LU: the tangent is symmetric (a Hessian of Pi), and the factorization is ~30%
     cheaper.  A new pattern (another system) rebuilds the objects."""
 
-    def __init__(self):
+    def __init__(self, symmetric=True):
         self.A = None
+        self.symmetric = symmetric  # False: LU (an unsymmetric tangent, e.g. a follower pressure's)
 
     def _setup(self, K):
         from petsc4py import PETSc
@@ -99,12 +101,12 @@ class MumpsLDLT:
         self.close()
         self.indptr, self.indices = K.indptr.astype(PETSc.IntType), K.indices.astype(PETSc.IntType)
         self.A = PETSc.Mat().createAIJ(size=K.shape, csr=(self.indptr, self.indices, K.data), comm=PETSc.COMM_SELF)
-        self.A.setOption(PETSc.Mat.Option.SYMMETRIC, True)
+        self.A.setOption(PETSc.Mat.Option.SYMMETRIC, self.symmetric)
         self.ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
         self.ksp.setOperators(self.A)
         self.ksp.setType("preonly")
         pc = self.ksp.getPC()
-        pc.setType("cholesky")
+        pc.setType("cholesky" if self.symmetric else "lu")
         pc.setFactorSolverType("mumps")
         self.b, self.x = self.A.createVecLeft(), self.A.createVecRight()
 
@@ -151,7 +153,7 @@ def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts
     (a LoadSteppingRun) counts the shortened steps in ``line_searches``.
     """
     q_mask = system.q_mask
-    search = linesearch.applies(system.model.num_phi)
+    search = linesearch.applies(system.model.num_phi, system.model.scene.has_follower)
     for it in range(1, settings.max_iterations + 1):
         t0 = time.perf_counter()
         R, K, pi = system.residual_and_energy(u, lam)
@@ -200,11 +202,12 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr):
     system = System(model, reduced=True)
     settings = scene.analysis
     res = StaticResult(system=system)
-    linear = LinearSolver()
+    linear = LinearSolver(symmetric=not scene.has_follower)
     stop = StopTest(settings.tolerance)
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
 
     def solve_at(guess, lam):
+        system.prescribe(lam)  # prescribed support displacements at lam d
         return newton(system, guess, lam, settings, res.timing, stop, log, linear, res)
 
     try:

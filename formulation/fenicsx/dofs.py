@@ -17,8 +17,10 @@ Residual and tangent are R_u = P^T R_cells - F, K_u = P^T K_cells P.  This is ex
 (the slopes stay physical; shared reference-scaled slopes would not be).
 
 Supports.  Facets on a plate edge by dolfinx's locate_entities_boundary, the vertex DOFs on them by
-locate_dofs_topological: clamped fixes all 9 components, pinned r only.  They keep their reference
-values: their rows of K are the identity and their residual is zero (the dirichletbc pattern).
+locate_dofs_topological: clamped fixes all 9 components, pinned r only, a [[boundary.fix]] its
+components (on an edge with their derivative along it; at a node, the vertex by locate_entities).
+They keep their reference values, or a prescribed displacement lam d set before each load step's
+Newton solve: their rows of K are the identity and their residual is zero (the dirichletbc pattern).
 """
 
 from __future__ import annotations
@@ -170,17 +172,45 @@ def edge_marker(edge, length, width):
     return lambda x: np.abs(x[axis] - value) <= tol
 
 
+def _support_blocks(scene, dm, V9, layout, edge=None, at=None):
+    """Owned vertex blocks on a plate edge (its facets' vertices) or at a point (the vertex there)."""
+    tdim = dm.topology.dim
+    if edge is not None:
+        facets = dmesh.locate_entities_boundary(dm, tdim - 1, edge_marker(edge, scene.length, scene.width))
+        blocks = fem.locate_dofs_topological(V9, tdim - 1, facets)
+    else:
+        tol = 1e-9 * max(scene.length, scene.width)
+        verts = dmesh.locate_entities(dm, 0, lambda x: (np.abs(x[0] - at[0]) <= tol) & (np.abs(x[1] - at[1]) <= tol))
+        blocks = fem.locate_dofs_topological(V9, 0, verts)
+    blocks = np.asarray(blocks, dtype=np.int64)
+    return blocks[blocks < layout.n_vertices]
+
+
 def support_unknowns(scene, dm, V9, layout):
-    """Global indices (owned by this rank) of the supported coordinates."""
+    """Global indices (owned by this rank) of the supported coordinates: clamped and pinned edges, and each
+    [[boundary.fix]]'s components (on an edge with their derivative along it, Fix.coordinates)."""
     dm.topology.create_connectivity(dm.topology.dim - 1, dm.topology.dim)
     fixed = []
     for kind, edges in (("clamped", scene.clamped), ("pinned", scene.pinned)):
         for edge in edges:
-            facets = dmesh.locate_entities_boundary(dm, dm.topology.dim - 1, edge_marker(edge, scene.length, scene.width))
-            blocks = np.asarray(fem.locate_dofs_topological(V9, dm.topology.dim - 1, facets), dtype=np.int64)
-            blocks = blocks[blocks < layout.n_vertices]
+            blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
             fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(SUPPORT_COMPONENTS[kind])).ravel())
+    for fx in scene.fixes:
+        blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
+        fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(fx.coordinates())).ravel())
     return np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=np.int64)
+
+
+def prescribed_unknowns(scene, dm, V9, layout):
+    """(global indices owned by this rank, displacements at full load) of the prescribed support coordinates."""
+    values = {}
+    for fx in scene.fixes:
+        if fx.prescribed():
+            blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
+            for comp, d in fx.prescribed().items():
+                values.update({int(layout.offset + NCOMP * b + comp): d for b in blocks})
+    index = np.array(sorted(values), dtype=np.int64)
+    return index, np.array([values[i] for i in index], dtype=float)
 
 
 def reference_state(V9, layout):

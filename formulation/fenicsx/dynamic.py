@@ -47,17 +47,20 @@ class LinearSolver:
     ([analysis] linear_solver = "iterative" keeps the preconditioner instead; CG needs
     ``-ksp_type minres`` for sensor scenes, whose voltage block is indefinite.)"""
 
-    def __init__(self, comm, settings, petsc_options=None):
+    def __init__(self, comm, settings, petsc_options=None, symmetric=True):
+        self.symmetric = symmetric  # False with a follower pressure: LU, no symmetry flag
         self.ksp = PETSc.KSP().create(comm)
         self.ksp.setOptionsPrefix(OPTIONS_PREFIX)
-        self.options = {k: v for k, v in snes_options(comm, settings, petsc_options).items() if not k.startswith("snes_")}
+        self.options = {k: v for k, v in snes_options(comm, settings, petsc_options, symmetric).items()
+                        if not k.startswith("snes_")}
         db = PETSc.Options()
         for key, val in self.options.items():
             db[OPTIONS_PREFIX + key] = val
         self.ksp.setFromOptions()
 
     def set_operator(self, A):
-        mark_symmetric(A)
+        if self.symmetric:
+            mark_symmetric(A)
         self.ksp.setOperators(A)
 
     def solve(self, b, x):
@@ -183,7 +186,7 @@ def solve_dynamic(dyn, settings, points=(), progress=True, petsc_options=None, s
     """
     t_start = time.perf_counter()
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress and dyn.comm.rank == 0 else None
-    lin = LinearSolver(dyn.comm, settings, petsc_options)
+    lin = LinearSolver(dyn.comm, settings, petsc_options, dyn.problem.symmetric)
     res = FenicsxDynamicResult(problem=dyn.problem)
     u0 = (dyn.problem.initial() if initial_state is None else initial_state).getArray().copy()
     try:

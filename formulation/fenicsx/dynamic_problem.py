@@ -70,7 +70,7 @@ class DynamicProblem:
     def factors(self, t):
         """{history: f_h(t)} of every history the scene's loads and actuators use."""
         p = self.problem
-        return {h: self.scene.history(h)(t) for h in set(p.load_groups) | set(p.actuator_groups)}
+        return {h: self.scene.history(h)(t) for h in set(p.load_groups) | set(p.actuator_groups) | set(p.follower_groups)}
 
     def set_loads(self, t):
         """Actuator resultants (DG0 data, lam = 1) and point forces (the problem's load vector) at time t."""

@@ -27,6 +27,7 @@ from petsc4py import PETSc
 
 from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
+from formulation.fenicsx import loads
 from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.mesh import plate_mesh
 from formulation.physics.scene import SceneError
@@ -58,9 +59,14 @@ class PlateProblem:
         self.u = fem.Function(self.V, name="coordinates")
         self.data = up.plate_data(self.dmesh, self.slots)
         self._fill_section_data()
+        self.follower_groups = loads.cell_pressures(scene, self.mesh.corners.mean(axis=1), follower=True)
+        self.follower_pressure = fem.Function(self.data.w_act.function_space, name="follower_pressure")
         self.n_gauss = scene.analysis.quadrature
         self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots)
         R, K = up.residual_and_tangent(self.Pi, self.u)
+        if scene.has_follower:  # no potential: the residual gains its work, the tangent is its derivative
+            R = R + loads.follower_residual(self.u, self.follower_pressure, self.data.lam, self.n_gauss)
+            K = ufl.derivative(R, self.u, ufl.TrialFunction(self.V))
         self.R_form = self._compile(R, "residual")
         self.K_form = self._compile(K, "tangent")
         self._Pi_form = None
@@ -69,6 +75,9 @@ class PlateProblem:
         self._x = self.P.createVecLeft()
         self._located = {}  # point -> (local cell, reference coordinates) or None
         self.load_groups = self._point_loads()
+        if loads.DeadLoads.histories_of(scene):  # pressures, gravity, line loads (formulation.fenicsx.loads)
+            for h, F in loads.DeadLoads(self).groups().items():
+                self.load_groups.setdefault(h, self.P.createVecRight()).axpy(1.0, F)
         self.f = self.P.createVecRight()
         self.set_factors(factors or {})
         Vr, self._r_dofs = self.V.sub(0).collapse()
@@ -96,6 +105,7 @@ class PlateProblem:
         self.P = dx.petsc_aij(self.comm, rows, cols, vals, n_cells_local, self.n_local)
         self.fixed = dx.support_unknowns(self.scene, self.dmesh, self.V9, self.layout)
         self.fixed_local = self.fixed - self.layout.offset
+        self.prescribed, self.prescribed_values = dx.prescribed_unknowns(self.scene, self.dmesh, self.V9, self.layout)
         self.num_fixed = self.comm.allreduce(len(self.fixed), op=MPI.SUM)
         self.num_electrodes = self.comm.allreduce(self.electrodes.n_local, op=MPI.SUM)
         self.nf = 9 * self.mesh.num_vertices - self.num_fixed  # free coordinates (reported)
@@ -181,6 +191,19 @@ class PlateProblem:
         self.f.set(0.0)
         for h, F in self.load_groups.items():
             self.f.axpy(factors.get(h, 1.0), F)
+        if self.follower_groups:
+            self._set_cell_values(self.follower_pressure, sum(factors.get(h, 1.0) * p for h, p in self.follower_groups.items()))
+
+    @property
+    def symmetric(self):
+        """False with a follower pressure: its tangent is not symmetric (no LDL^T, no CG)."""
+        return not self.scene.has_follower
+
+    def prescribe(self, x, lam):
+        """Put the prescribed support coordinates of the unknown vector x at u0 + lam d."""
+        if len(self.prescribed):
+            loc = self.prescribed - self.layout.offset
+            x.array[loc] = self.u0.array[loc] + lam * self.prescribed_values
 
     # ------------------------------------------------------------------ state and assembly
     def initial(self):

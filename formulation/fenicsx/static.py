@@ -64,30 +64,31 @@ LINEAR_SOLVERS = ("direct", "iterative")
 FACTOR_PCS = ("lu", "cholesky")
 
 
-def linear_options(comm, kind="direct"):
+def linear_options(comm, kind="direct", symmetric=True):
     """KSP/PC options of a linear-solver choice: "direct" (MUMPS LDL^T where PETSc has MUMPS, else
     SuperLU_dist LU, else PETSc's own LU) or "iterative" (:data:`ITERATIVE`).
 
     LDL^T ("cholesky" in PETSc; MUMPS's symmetric-indefinite mode, so sensor scenes are fine): every
     operator here is symmetric (the Hessian of Pi, or M / (beta h^2) + gamma / (beta h) C + K), and it
-    is cheaper than LU (linear solves 18% faster on case 3b 48 x 24, the same answer to 2.4e-12)."""
+    is cheaper than LU (linear solves 18% faster on case 3b 48 x 24, the same answer to 2.4e-12).
+    ``symmetric = False`` (a follower pressure's tangent): LU, and GMRES for the iterative choice."""
     if kind == "direct":
         solver = default_linear_solver(comm)
-        return {"ksp_type": "preonly", "pc_type": "cholesky" if solver == "mumps" else "lu",
+        return {"ksp_type": "preonly", "pc_type": "cholesky" if solver == "mumps" and symmetric else "lu",
                 "pc_factor_mat_solver_type": solver}
     if kind == "iterative":
-        return dict(ITERATIVE)
+        return dict(ITERATIVE) if symmetric else dict(ITERATIVE, ksp_type="gmres")
     raise ValueError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {kind!r}")
 
 
-def snes_options(comm, settings, petsc_options=None):
+def snes_options(comm, settings, petsc_options=None, symmetric=True):
     """The SNES/KSP options: Newton with a full step, the scene's linear solver and iteration limit; user options win.
 
     A user pc_type that is not a factorization drops the default pc_factor_mat_solver_type (MUMPS has
     no ILU; PETSc would refuse it), so ``-ksp_type gmres -pc_type ilu`` works as typed.
     """
     opts = {"snes_type": "newtonls", "snes_linesearch_type": "basic", "snes_max_it": settings.max_iterations}
-    opts.update(linear_options(comm, getattr(settings, "linear_solver", "direct")))
+    opts.update(linear_options(comm, getattr(settings, "linear_solver", "direct"), symmetric))
     user = {}
     for key, val in (petsc_options or {}).items():
         key = str(key).lstrip("-")
@@ -186,15 +187,16 @@ class NewtonSolver:
         comm = problem.comm
         self.lam = 0.0
         self.stop = StopTest(settings.tolerance)
-        self.search = linesearch.applies(problem.num_phi)  # formulation.algorithms.linesearch
+        self.search = linesearch.applies(problem.num_phi, not problem.symmetric)  # formulation.algorithms.linesearch
         self.pi, self.line_searches = None, 0
         self.calls = 0.0  # seconds in residual/tangent callbacks
         self.R_prev, self.R_cur = problem.new_residual_vector(), problem.new_residual_vector()
         self.K = problem.tangent(problem.initial(), 0.0)  # fixes the matrix structure
-        mark_symmetric(self.K)
+        if problem.symmetric:  # a follower pressure's tangent is not
+            mark_symmetric(self.K)
         self.snes = PETSc.SNES().create(comm)
         self.snes.setOptionsPrefix(OPTIONS_PREFIX)
-        self.options = snes_options(comm, settings, petsc_options)
+        self.options = snes_options(comm, settings, petsc_options, problem.symmetric)
         db = PETSc.Options()
         for key, val in self.options.items():
             db[OPTIONS_PREFIX + key] = val
@@ -338,6 +340,7 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
 
     def solve_at(guess, lam):
         x.setArray(guess)
+        problem.prescribe(x, lam)  # prescribed support displacements at lam d
         try:
             its, rnorm = newton.solve(x, lam)
         finally:

@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from formulation.physics.scene import SceneError, load_scene
+from formulation.physics.scene import FIX_COMPONENTS, SceneError, load_scene
 from formulation.results import OUTPUT_FILES, out_path_problem, summary_lines
 from meshes import element_patches, mesh_for_scene
 from meshes.estimate import check_memory, memory_estimate, memory_limit
@@ -85,11 +85,34 @@ def _describe(scene, limit):
     a = scene.analysis
     lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {a.load_steps} load steps, "
                  f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}")
-    lines.append(f"  supports: clamped {list(scene.clamped)}, pinned {list(scene.pinned)}")
-    for ld in scene.point_loads:
-        lines.append(f"  point load {ld.force} N at {ld.at}")
+    lines.append(f"  supports: clamped {list(scene.clamped)}, pinned {list(scene.pinned)}, symmetry planes {list(scene.symmetry)}")
+    lines += _support_and_load_lines(scene)
     for p in scene.outputs:
         lines.append(f"  output point {p.name} at {p.at}")
+    return lines
+
+
+def _history_note(name):
+    return "" if name == "constant" else f", history {name!r}"
+
+
+def _support_and_load_lines(scene):
+    """One line per [[boundary.fix]] and per load of the solve."""
+    lines = []
+    for fx in scene.fixes:
+        where = f"edge {fx.edge} (with the derivative along it)" if fx.edge else f"node at {list(fx.at)}"
+        comps = [FIX_COMPONENTS[c] for c in fx.components]
+        disp = f", prescribed {list(fx.displacement)} m ramped with the load factor" if fx.prescribed() else ""
+        lines.append(f"  support fix {comps} on {where}{disp}")
+    for ld in scene.point_loads:
+        lines.append(f"  point load {list(ld.force)} N at {list(ld.at)}{_history_note(ld.history)}")
+    for ld in scene.pressure_loads:
+        kind = "follower (along the current normal; unsymmetric tangent: LU)" if ld.follower else "dead (along +z)"
+        lines.append(f"  pressure {ld.value:g} Pa {kind} on x in {list(ld.x)}, y in {list(ld.y)}{_history_note(ld.history)}")
+    for ld in scene.line_loads:
+        lines.append(f"  line load {list(ld.force)} N/m on edge {ld.edge}, span {list(ld.span)}{_history_note(ld.history)}")
+    if scene.gravity is not None:
+        lines.append(f"  gravity {list(scene.gravity)} m/s^2 on the mass of every layer{_history_note(scene.gravity_history)}")
     return lines
 
 

@@ -34,6 +34,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from formulation.fenicsx import fem_compat as fc
+from formulation.physics.scene import SYMMETRY_COORDINATES
 
 NCOMP = 9  # r, r_x, r_y per vertex
 #: which vertex components a support fixes
@@ -187,14 +188,17 @@ def _support_blocks(scene, dm, V9, layout, edge=None, at=None):
 
 
 def support_unknowns(scene, dm, V9, layout):
-    """Global indices (owned by this rank) of the supported coordinates: clamped and pinned edges, and each
-    [[boundary.fix]]'s components (on an edge with their derivative along it, Fix.coordinates)."""
+    """Global indices (owned by this rank) of the supported coordinates: clamped, pinned and symmetry edges
+    (formulation.physics.scene.SYMMETRY_COORDINATES), and each [[boundary.fix]]'s components (on an edge with their derivative along it, Fix.coordinates)."""
     dm.topology.create_connectivity(dm.topology.dim - 1, dm.topology.dim)
     fixed = []
     for kind, edges in (("clamped", scene.clamped), ("pinned", scene.pinned)):
         for edge in edges:
             blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
             fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(SUPPORT_COMPONENTS[kind])).ravel())
+    for edge in scene.symmetry:
+        blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
+        fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(SYMMETRY_COORDINATES[edge[0]])).ravel())
     for fx in scene.fixes:
         blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
         fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(fx.coordinates())).ravel())

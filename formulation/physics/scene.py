@@ -96,6 +96,10 @@ class LineLoad:
 
 #: the components a [[boundary.fix]] can name, and their index in r
 FIX_COMPONENTS = ("ux", "uy", "uz")
+#: the nodal coordinates (3 * kind + component; kind 0 r, 1 r_x, 2 r_y) a symmetry plane fixes: on x = const
+#: u_x and its derivative along the plane (r_y,x), and the normal derivatives of u_y and w (r_x,y, r_x,z);
+#: on y = const the same with x and y exchanged
+SYMMETRY_COORDINATES = {"x": (0, 4, 5, 6), "y": (1, 4, 6, 8)}
 
 
 @dataclass(frozen=True)
@@ -191,6 +195,7 @@ class Scene:
     pressure_loads: tuple = ()
     line_loads: tuple = ()
     fixes: tuple = ()
+    symmetry: tuple = ()  # edges that are symmetry planes (SYMMETRY_COORDINATES)
     gravity: tuple | None = None  # (gx, gy, gz) m/s^2
     gravity_history: str = "constant"
     path: str = ""
@@ -441,7 +446,7 @@ def parse_scene(data, path=""):
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(loads["point"]),
         analysis=analysis, outputs=tuple(outputs), histories=histories, pressure_loads=tuple(loads["pressure"]),
-        line_loads=tuple(loads["line"]), fixes=tuple(supports["fix"]), gravity=loads["gravity"],
+        line_loads=tuple(loads["line"]), fixes=tuple(supports["fix"]), symmetry=supports["symmetry"], gravity=loads["gravity"],
         gravity_history=loads["gravity_history"], path=str(path), raw=data,
     )
 
@@ -503,9 +508,9 @@ def _patches(raw, materials, L, W):
 
 def _boundary(tab, L, W):
     """[boundary]: {"clamped": edges, "pinned": edges, "fix": [Fix]}."""
-    _check_keys(tab, ("clamped", "pinned", "fix"), "boundary")
+    _check_keys(tab, ("clamped", "pinned", "symmetry", "fix"), "boundary")
     supports = {}
-    for kind in ("clamped", "pinned"):
+    for kind in ("clamped", "pinned", "symmetry"):
         edges = tab.get(kind, [])
         if not isinstance(edges, list) or any(not isinstance(e, str) or e not in EDGES for e in edges):
             raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {short_repr(edges)}")
@@ -663,7 +668,7 @@ def _check_stack_resolution(base, patches):
 
 def _check_supported_and_loaded(supports, loads, patches):
     """A static solution needs a support, and something must load the plate."""
-    if not supports["clamped"] and not supports["pinned"] and not supports["fix"]:
+    if not any(supports[k] for k in ("clamped", "pinned", "symmetry", "fix")):
         raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
     loaded = loads["point"] or loads["pressure"] or loads["line"] or loads["gravity"] is not None
     if not loaded and not any(f.prescribed() for f in supports["fix"]) and not any(

@@ -9,6 +9,10 @@
   on the four edges (Levy solutions), E_n from the zero-slope condition on the edges (a linear
   system, truncated at n_terms odd n; converged to 1e-12 at 25 terms).  c = 0.00561202 (the book's
   table: 0.00560; the FE benchmark literature, e.g. Batoz, Bathe & Ho 1980: 0.005612).
+- ``navier_uniform`` (and ``navier_uniform_levy``, the single series) / ``clamped_centre(load="uniform")``:
+  the same two plates under uniform pressure, w = alpha q a^4 / D: alpha = 0.00406235 (the book's table:
+  0.00406) and 0.00126532 (the book's table: 0.00126, sec. 44; Taylor & Govindjee 2004: 0.00126532).
+- ``cantilever_uniform_tip``: a cantilever under its own weight, q L^4 / (8 EI).
 - ``cantilever_tip`` / ``simply_supported_midspan``: Euler-Bernoulli beams under a point load,
   P L^3 / (3 EI) and P L^3 / (48 EI) (a nu = 0 strip under a line load is such a beam; the cubic
   deflection is in the element's span, so a mesh with a node at the load reproduces it).
@@ -44,15 +48,37 @@ def navier_centre_double(terms=4001):
     return float(4.0 / math.pi**4 * np.sum(1.0 / (m[:, None] ** 2 + m[None, :] ** 2) ** 2))
 
 
-def _edge_slope_of_simply_supported(n, terms):
-    """Sine coefficients (in s) of the slope dw/dx at x = a of the simply supported plate (a = 1, P = D = 1)."""
+def navier_uniform(terms=2001):
+    """alpha in w = alpha q a^4 / D at the centre of a simply supported square plate under uniform pressure q:
+    Navier's double series 16 / pi^6 sum_{m, n odd} (-1)^((m + n) / 2 - 1) / (m n (m^2 + n^2)^2) (sec. 30;
+    the book's table: 0.00406)."""
     m = np.arange(1, terms, 2, dtype=float)
+    sign = np.where(((m[:, None] + m[None, :]) / 2 - 1) % 2 == 0, 1.0, -1.0)
+    return float(16.0 / math.pi**6 * np.sum(sign / (m[:, None] * m[None, :] * (m[:, None] ** 2 + m[None, :] ** 2) ** 2)))
+
+
+def navier_uniform_levy(terms=2001):
+    """The same from Levy's single series (sec. 30): 5/384 - 4/pi^5 sum_{m odd} (-1)^((m-1)/2) / m^5
+    (a_m tanh a_m + 2) / (2 cosh a_m), a_m = m pi / 2."""
+    m = np.arange(1, terms, 2, dtype=float)
+    a = m * math.pi / 2.0
+    sign = np.where(((m - 1) / 2) % 2 == 0, 1.0, -1.0)
+    return float(5.0 / 384.0 - 4.0 / math.pi**5 * np.sum(sign / m**5 * (a * np.tanh(a) + 2.0) * _sech(a) / 2.0))
+
+
+def _edge_slope_of_simply_supported(n, terms, load="point"):
+    """Sine coefficients (in s) of the slope dw/dx at x = a of the simply supported plate (a = 1, D = 1) under
+    a central point load P = 1 or a uniform pressure q = 1 (the x-derivative of Navier's series at x = a)."""
+    m = np.arange(1, terms, 2, dtype=float)
+    if load == "uniform":  # w = 16 / pi^6 sum sin(m pi x) sin(n pi y) / (m n (m^2 + n^2)^2)
+        return np.array([-16.0 / (math.pi**5 * k) * np.sum(1.0 / (m**2 + k**2) ** 2) for k in n])
     sm = np.sin(m * math.pi / 2.0)
     return np.array([-(4.0 / math.pi**3) * math.sin(k * math.pi / 2.0) * np.sum(m * sm / (m**2 + k**2) ** 2) for k in n])
 
 
-def clamped_centre(n_terms=25, slope_terms=20001):
-    """c in w = c P a^2 / D at the centre of a clamped square plate loaded there (superposition, see module docstring).
+def clamped_centre(n_terms=25, slope_terms=20001, load="point"):
+    """c in w = c P a^2 / D (load = "point", central) or w = c q a^4 / D (load = "uniform") at the centre of a
+    clamped square plate (superposition, see the module docstring).
 
     Edge moments on x = 0, a: w1 = sum_n sin(n pi y) X_n(x) with X_n'''' - 2 al^2 X_n'' + al^4 X_n = 0
     (al = n pi, a = 1), X_n = 0 and X_n'' = -E_n at the edges; its slope at the edge is -E_n g_n,
@@ -65,9 +91,10 @@ def clamped_centre(n_terms=25, slope_terms=20001):
     al = n * math.pi
     g = np.tanh(al / 2.0) / (2.0 * al) + 0.25 * _sech(al / 2.0) ** 2
     coupling = 4.0 / math.pi**2 * n[:, None] * n[None, :] / (n[:, None] ** 2 + n[None, :] ** 2) ** 2
-    E = np.linalg.solve(np.diag(g) + coupling, _edge_slope_of_simply_supported(n, slope_terms))
+    E = np.linalg.solve(np.diag(g) + coupling, _edge_slope_of_simply_supported(n, slope_terms, load))
     centre = E * np.tanh(al / 2.0) * _sech(al / 2.0) / (4.0 * al)
-    return navier_centre() + 2.0 * float(np.sum(np.sin(n * math.pi / 2.0) * centre))
+    simply = navier_uniform() if load == "uniform" else navier_centre()
+    return simply + 2.0 * float(np.sum(np.sin(n * math.pi / 2.0) * centre))
 
 
 def plate_rigidity(youngs_modulus, poisson_ratio, thickness):
@@ -78,6 +105,11 @@ def plate_rigidity(youngs_modulus, poisson_ratio, thickness):
 def cantilever_tip(force, length, EI):
     """Tip deflection of a cantilever under a tip point load."""
     return force * length**3 / (3.0 * EI)
+
+
+def cantilever_uniform_tip(q, length, EI):
+    """Tip deflection of a cantilever under a uniform load q per length (its own weight): q L^4 / (8 EI)."""
+    return q * length**4 / (8.0 * EI)
 
 
 def simply_supported_midspan(force, length, EI):

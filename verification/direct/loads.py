@@ -15,8 +15,8 @@ Follower pressure p along the current normal, work p (r_x x r_y).dr per unit ref
     R_(a i) -= int_e p N_a n_i dA,                          n = r_x x r_y
     K_(a i)(b j) -= int_e p N_a (N_b,y [r_x]x - N_b,x [r_y]x)_ij dA    ([a]x v = a x v)
 
-not symmetric.  Supports ([[boundary.fix]]): the fixed coordinates of every node on the edge (or the
-node at ``at``), prescribed ones at q0 + lam d.
+not symmetric.  Supports ([[boundary.fix]], symmetry planes): the fixed coordinates of every node on
+the edge (or the node at ``at``), prescribed ones at q0 + lam d.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from formulation.physics import shape
+from formulation.physics.scene import SYMMETRY_COORDINATES
 
 
 def element_pressures(mesh, pressure_loads, follower):
@@ -120,12 +121,16 @@ def follower_kernels(model, qe, p, tangent=True):
 
 
 def supported_coordinates(scene, mesh):
-    """(fixed q DOFs sorted, {q DOF: prescribed displacement at full load}) of clamped, pinned and fixed supports."""
+    """(fixed q DOFs sorted, {q DOF: prescribed displacement at full load}) of clamped, pinned, symmetry and
+    fixed supports."""
     fixed, prescribed = [], {}
     for edge in scene.clamped:
         fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(9)).ravel())
     for edge in scene.pinned:
         fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(3)).ravel())
+    for edge in scene.symmetry:
+        coords = np.array(SYMMETRY_COORDINATES[edge[0]])
+        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + coords).ravel())
     for fx in scene.fixes:
         nodes = mesh.nodes_on_edge(fx.edge, scene.length, scene.width) if fx.edge else np.array([node_at(mesh, fx.at)])
         fixed.append((9 * nodes[:, None] + np.array(fx.coordinates())).ravel())

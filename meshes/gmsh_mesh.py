@@ -44,7 +44,6 @@ _MERGE = 1e-9  # breakpoints closer than this (relative to the plate) are one gr
 def _axis_sources(scene, axis):
     """(value, key path, kind) of every breakpoint along one axis (0 = x, 1 = y)."""
     extent = scene.length if axis == 0 else scene.width
-    name = "xy"[axis]
     out = [(0.0, "plate", "plate"), (extent, "plate.length" if axis == 0 else "plate.width", "plate")]
     # patch edges, pressure-region edges, line-load span ends (Scene.grid_lines), then the fixed nodes
     out += [(v, key, "patch") for key, a, v in scene.grid_lines() if a == axis]

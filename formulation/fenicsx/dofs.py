@@ -189,7 +189,8 @@ def _support_blocks(scene, dm, V9, layout, edge=None, at=None):
 
 def support_unknowns(scene, dm, V9, layout):
     """Global indices (owned by this rank) of the supported coordinates: clamped, pinned and symmetry edges
-    (formulation.physics.scene.SYMMETRY_COORDINATES), and each [[boundary.fix]]'s components (on an edge with their derivative along it, Fix.coordinates)."""
+    (formulation.physics.scene.SYMMETRY_COORDINATES), and each [[boundary.fix]]'s components (on an edge with
+    their derivative along it, Fix.coordinates)."""
     dm.topology.create_connectivity(dm.topology.dim - 1, dm.topology.dim)
     fixed = []
     for kind, edges in (("clamped", scene.clamped), ("pinned", scene.pinned)):

@@ -70,8 +70,9 @@ class Grid:
         return pdata, cdata
 
 
-def _data_array(name, arr):
-    """One <DataArray> element, binary (base64 of a UInt64 byte count and the raw little-endian data)."""
+def _data_array(name, arr, field_data=False):
+    """One <DataArray> element, binary (base64 of a UInt64 byte count and the raw little-endian data); field data
+    needs its NumberOfTuples."""
     arr = np.asarray(arr)
     if arr.dtype.kind == "f":
         arr = arr.astype("<f8")
@@ -82,7 +83,8 @@ def _data_array(name, arr):
     ncomp = 1 if arr.ndim == 1 else int(np.prod(arr.shape[1:]))
     raw = np.ascontiguousarray(arr).tobytes()
     data = base64.b64encode(np.uint64(len(raw)).tobytes() + raw).decode("ascii")
-    return (f'<DataArray type="{_TYPES[arr.dtype]}" Name={quoteattr(name)} NumberOfComponents="{ncomp}" '
+    tuples = f' NumberOfTuples="{len(arr)}"' if field_data else ""
+    return (f'<DataArray type="{_TYPES[arr.dtype]}" Name={quoteattr(name)} NumberOfComponents="{ncomp}"{tuples} '
             f'format="binary">{data}</DataArray>')
 
 
@@ -96,7 +98,7 @@ def vtu_text(grid, fields, time_value=0.0, label=None):
     """The VTK XML UnstructuredGrid text of one state."""
     pdata, cdata = grid.split(fields)
     cells = np.asarray(grid.cells, dtype=np.int64)
-    fd = [_data_array("TimeValue", np.array([float(time_value)]))]
+    fd = [_data_array("TimeValue", np.array([float(time_value)]), field_data=True)]
     if label is not None:
         fd.append(_string_array("label", str(label)))
     parts = [

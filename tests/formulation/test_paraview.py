@@ -84,7 +84,7 @@ def test_paraview_reads_warps_and_colours_every_field(probed, kind):
     assert rep["reader"] == ("PVDReader" if path.suffix == ".pvd" else "XMLUnstructuredGridReader")
     ours = read_frames(path)
     times = [t for t, _, _ in ours]
-    assert _close(rep["times"], times, 1.0) and len(rep["times"]) == len(times)
+    assert _close(rep["times"], times, 1.0) and len(rep["times"]) == len(times) and "TimeValue" in rep["field_data"]
     if kind == "dynamic":
         assert _close(times, [h["t"] for h in result["history"]], 1.0)
     for fr in rep["frames"]:

@@ -6,10 +6,17 @@ geometry: the plate's pixels fill the fraction of the window that the camera fit
 0.6 m x 0.4 m filling 90 % of the narrower fit), and the colour of the pixel at sampled plate points is
 the colour map's colour of the field there (the nearest sampled point's value, 6 % of the range; measured
 2.2 % over 1000 points, the sub-point spacing).  An
-animation of a dynamic run has one frame per recorded time.
+animation of a dynamic run has one frame per recorded time.  Every picture is drawn in a fresh
+interpreter (the command's own situation): VTK's text rendering aborts in a process that has loaded
+dolfinx 0.5.2, as the test session has (measured: std::bad_alloc).
 """
 
 from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -21,7 +28,6 @@ from matplotlib import colormaps  # noqa: E402
 
 from formulation.fields import read_frames  # noqa: E402
 from formulation.physics.scene import load_scene  # noqa: E402
-from formulation.show import show  # noqa: E402
 from tests.cli_runner import REPO, run_cli  # noqa: E402
 from verification.direct.run import run_direct  # noqa: E402
 
@@ -36,6 +42,18 @@ def results(tmp_path_factory):
     assert run_direct(load_scene(f"{SCENES}/case3a.toml"), out=tmp / "static", progress=False)[1]
     assert run_direct(load_scene(f"{SCENES}/case4.toml", DYNAMIC), out=tmp / "dynamic", progress=False)[1]
     return tmp
+
+
+def show(result, **kw):
+    """formulation.show.show(result, **kw) in a fresh interpreter: {"clim", "frames"} of what it drew."""
+    code = ("import json, sys; from formulation.show import show; s = show(**json.loads(sys.argv[1])); "
+            "print('SHOWN=' + json.dumps({'clim': s.clim, 'frames': s.frames}))")
+    args = json.dumps({"result_dir": str(result), **{k: str(v) if k == "out" else v for k, v in kw.items()}})
+    done = subprocess.run([sys.executable, "-c", code, args], cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)},
+                          capture_output=True, text=True, timeout=300)
+    line = next((ln for ln in done.stdout.splitlines() if ln.startswith("SHOWN=")), None)
+    assert done.returncode == 0 and line, done.stderr[-2000:]
+    return json.loads(line[len("SHOWN="):])
 
 
 def _plate_pixels(img):
@@ -64,7 +82,7 @@ def test_top_view_pixels_are_the_plate_and_its_field(results, tmp_path):
     assert _plate_pixels(imageio.imread(png)).mean() == pytest.approx(expected, abs=0.02)
     _, _, (points, _, fields, _) = read_frames(results / "static/plate.vtu")[0]
     uz = fields["displacement"][:, 2]
-    lo, hi = shown.clim
+    lo, hi = shown["clim"]
     assert (lo, hi) == (uz.min(), uz.max())
     lut = colormaps["viridis"](np.linspace(0, 1, 256))[:, :3]
     rng = np.random.default_rng(1)
@@ -86,6 +104,6 @@ def test_gif_of_a_dynamic_run_has_a_frame_per_recorded_time(results, tmp_path):
     shown = show(results / "dynamic", out=gif, field="uz", window=(320, 240))
     frames = imageio.imread(gif, index=None)
     n = len(read_frames(results / "dynamic/plate.pvd"))
-    assert len(shown.frames) == n == 7 and frames.shape[0] == n
+    assert len(shown["frames"]) == n == 7 and frames.shape[0] == n
     assert all(_plate_pixels(f).mean() > 0.1 for f in frames)
     assert np.abs(frames[-1].astype(float) - frames[1].astype(float)).mean() > 0.5  # the plate moved

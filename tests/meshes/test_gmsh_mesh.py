@@ -13,6 +13,7 @@ from formulation.physics.scene import SceneError, parse_scene
 from meshes import mesh_for_scene
 from meshes.gmsh_mesh import axis_division, cell_tags, gmsh_mesh, read_msh, tag_colours
 from meshes.structured import element_patches, scene_mesh
+from tests.cli_runner import run_cli
 from verification.direct.model import System, build_model
 from verification.direct.run import run_direct
 from verification.paper import SCENES
@@ -157,7 +158,8 @@ def test_cli_mesh_writes_msh_vtu_png(tmp_path):
     path = tmp_path / "three.toml"
     path.write_text(_toml(data))
     out = tmp_path / "out" / "three.msh"
-    assert cli.main(["mesh", str(path), "-o", str(out)]) == 0
+    done = run_cli(["mesh", path, "-o", out], cpu_seconds=120)  # a fresh interpreter: the picture's text (VTK) aborts
+    assert done.code == 0, done.stderr[-2000:]                  # where dolfinx 0.5.2 is loaded (tests/formulation/test_show.py)
     assert cli.main(["check", str(path)]) == 0
     points, _, fields, _ = read_vtu(out.with_suffix(".vtu"))
     scene = parse_scene(data)
@@ -168,7 +170,7 @@ def test_cli_mesh_writes_msh_vtu_png(tmp_path):
     _assert_mesh_picture(out.with_suffix(".png"), tag_colours(values), names)
     assert read_msh(out).num_elements == mesh.num_elements
     # a structured scene goes through gmsh on the same grid
-    assert cli.main(["mesh", str(CASE3A), "-o", str(tmp_path / "s.msh")]) == 0
+    assert run_cli(["mesh", CASE3A, "-o", tmp_path / "s.msh"], cpu_seconds=120).code == 0
     ref = scene_mesh(parse_scene(case3a_data()))
     back = read_msh(tmp_path / "s.msh")
     assert np.abs(back.nodes - ref.nodes).max() < 1e-15 and np.array_equal(back.elements, ref.elements)

@@ -13,7 +13,7 @@ electrode; 24 x 12 elements, 10 load steps, exact curvature.
 
 What is computed (direct back end): the deformed plate (the cubic field sampled sub x sub per element,
 formulation.physics.sampling, drawn with pyvista off-screen, coloured by u_z, the patches outlined,
-the displacement magnified to 10 % of the plate's length), u of the output points
+the displacement magnified to 10 % of the plate's length; title and colour bar by matplotlib), u of the output points
 (corner (0.6, 0.4), middle of the free edge, centre), the nodal displacements and the sensor
 voltages.  Here the corner moves -5.05 mm, the middle of the free edge -0.02 mm and the centre
 +0.65 mm: the paper's shape.  Loads and supports are symmetric about y = W/2, and so is the
@@ -23,9 +23,9 @@ Prints the output points; with ``--out`` writes DIR/fig12_case3c.png and DIR/cas
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 
 from formulation.fields import cover_ids
 from formulation.physics.sampling import sample_plate
@@ -36,6 +36,7 @@ from verification.direct.post import nodal_displacements
 from verification.direct.run import result_of
 from verification.direct.static import solve_static
 from verification.paper import SCENES, figure_main
+from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case3c.toml"
 PNG = "fig12_case3c.png"
@@ -78,21 +79,27 @@ def run(mesh=None, load_steps=None, sub=4):
 
 
 def plot(data, path):
-    """Fig. 12 counterpart: the deformed plate (displacement magnified to 10 % of the length), coloured by u_z
-    in mm, the patches outlined (pyvista, off-screen)."""
+    """Fig. 12 counterpart: the deformed plate (displacement magnified to 10 % of the length) drawn by pyvista
+    off-screen, coloured by u_z in mm, the patches outlined; title and colour bar by matplotlib (VTK's text
+    rendering aborts in a process that has loaded dolfinx 0.5.2, as the verification report may have)."""
     surf = data["surface"]
     u = surf["displacement"]
     length = float(np.ptp(surf["points"][:, 0]))
     scale = 0.1 * length / max(np.abs(u).max(), 1e-300)
+    uz = 1e3 * u[:, 2]
     pv, plotter = plotter_for((1000, 700))
     try:
-        add_plate(pv, plotter, surf["points"] + scale * u, surf["cells"], 1e3 * u[:, 2], surf["cover"])
-        plotter.add_text(f"Case 3c at 500 V (paper Fig. 12): u_z in mm, displacement x {scale:.3g}, patches outlined", font_size=10)
+        add_plate(pv, plotter, surf["points"] + scale * u, surf["cells"], uz, surf["cover"], bar=False)
         fit_camera(plotter, None, "iso")
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        plotter.screenshot(str(path))
+        img = plotter.screenshot(return_img=True)
     finally:
         plotter.close()
+    fig, ax = axes(f"Case 3c at 500 V (paper Fig. 12); displacement x {scale:.3g}, patches outlined", "", "", size=(8, 5.6))
+    ax.imshow(img)
+    ax.set_axis_off()
+    bar = fig.colorbar(ScalarMappable(Normalize(uz.min(), uz.max()), cmap="viridis"), ax=ax, shrink=0.7)
+    bar.set_label("u_z (mm)")
+    save(fig, path)
 
 
 def summary(data):

@@ -85,7 +85,7 @@ def main(argv=None):
         plot(t, uz, volts, out)
         (out / "case4.md").write_text("\n".join(lines) + "\n")
         write_json(out / "case4_summary.json", {"wall_s": wall, "peak_voltage": {str(k): v for k, v in peak.items()}, "trend": trend})
-        print(f"wrote {out}/case4_displacement.png, case4_voltages.png, case4.md, history.csv, plate.xdmf, result.json")
+        print(f"wrote {out}/case4_displacement.png, case4_voltages.png, case4.md, history.csv, plate.pvd, result.json")
 
 
 if __name__ == "__main__":

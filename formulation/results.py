@@ -23,7 +23,7 @@ from formulation.physics.scene import SceneError
 
 #: every file a run may write into --out (result.json is moved in last, and removed first)
 TRASH = ".old-"  # a previous run's output directory moved into the staging directory to be removed
-OUTPUT_FILES = ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv")
+OUTPUT_FILES = ("result.json", "plate.xdmf", "plate.h5", "plate.bp", "plate.vtu", "history.csv", "modes.xdmf")
 STAGING_PREFIX = ".ancf-staging-"
 
 
@@ -269,6 +269,24 @@ def dynamic_result_dict(scene, backend, model, nf, history, res, timing, extra=N
     return result_dict(scene, backend, model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, ext)
 
 
+def eigen_result_dict(scene, backend, model, nf, static, modes, eigen, timing, extra=None):
+    """The result dict of a modal or buckling analysis of either back end: ``static`` the result dict of the
+    static solve it is linearised about (None: about the reference), ``modes`` the entries of
+    formulation.algorithms.eigen, ``eigen`` the eigensolver's description (method, requested, converged)."""
+    a = scene.analysis
+    analysis = {"kind": a.kind, "about": a.about, **({"electrodes": a.electrodes} if a.kind == "modal" else {})}
+    if static is not None:
+        steps, volts, solver = static["steps"], static["sensor_voltages"], dict(static["solver"])
+    else:
+        steps, volts = [], {}
+        solver = {"converged": True, "load_steps": 0, "cutbacks": 0, "newton_iterations": [], "line_searches": 0,
+                  "final_residual": None, "message": ""}
+    solver["converged"] = bool(solver["converged"] and len(modes) == a.modes)
+    solver["eigen"] = eigen
+    ext = {**_model_entries(model, nf), "analysis": analysis, "modes": modes, **(extra or {})}
+    return result_dict(scene, backend, model.form, steps, volts, solver, timing, ext)
+
+
 def history_table(result):
     """Column names and rows of the time histories (for CSV)."""
     hist = result["history"]
@@ -309,8 +327,16 @@ def summary_lines(result):
         v = np.asarray(sv["voltages"])
         lines.append(f"  sensor {layer} ({sv['electrode']} electrode, {len(v)} voltage(s)): "
                      f"min {v.min():+.6g} V, max {v.max():+.6g} V")
+    for m in result.get("modes", []):
+        what = (f"load factor {m['load_factor']:.8g}" if "load_factor" in m
+                else f"f = {m['frequency']:.8g} Hz (omega = {m['omega']:.8g} rad/s)")
+        lines.append(f"  mode {m['index']:3d}: {what}")
     s, t = result["solver"], result["timing"]
-    if "time_steps" in s:
+    if "eigen" in s:
+        e = s["eigen"]
+        lines.append(f"  {e['method']}: {e['converged']} of {e['requested']} eigenpairs"
+                     + (f" after a static solve of {s['load_steps']} load steps" if s["load_steps"] else ""))
+    elif "time_steps" in s:
         lines.append(f"  {'completed' if s['converged'] else 'NOT completed'}: {s['time_steps']} time steps "
                      f"({s['rejected_steps']} rejected), {sum(s['newton_iterations'])} Newton iterations")
     else:

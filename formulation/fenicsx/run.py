@@ -9,13 +9,22 @@ import time
 from mpi4py import MPI
 
 from formulation.fenicsx import fem_compat as fc
+from formulation.fenicsx import modal
 from formulation.fenicsx.dynamic import DynamicError, FenicsxDynamicResult, solve_dynamic
 from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_of, write_dynamic_fields
 from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, check_petsc_options, solve_static
 from formulation.physics.scene import SceneError
-from formulation.results import history_table, output_directory, static_result_dict, step_entry, write_csv, write_json
+from formulation.results import (
+    eigen_result_dict,
+    history_table,
+    output_directory,
+    static_result_dict,
+    step_entry,
+    write_csv,
+    write_json,
+)
 
 
 def parse_petsc_options(text):
@@ -64,10 +73,12 @@ def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, c
     staging directory and move into ``out`` when the run is over (formulation.results.OutputDirectory).
     """
     comm = comm or MPI.COMM_WORLD
-    if scene.analysis.kind not in ("static", "dynamic"):
-        raise SceneError(f"analysis.kind: the fenicsx backend solves static and dynamic scenes, got {scene.analysis.kind!r}")
+    if scene.analysis.kind not in ("static", "dynamic", "modal", "buckling"):
+        raise SceneError(f"analysis.kind: the fenicsx backend solves static, dynamic, modal and buckling scenes, got {scene.analysis.kind!r}")
     check_petsc_options(comm, scene.analysis, petsc_options)
     with output_directory(out, comm) as od:
+        if scene.analysis.kind in ("modal", "buckling"):
+            return _run_eigen(scene, od, progress, form, petsc_options, comm, jit_options)
         if scene.analysis.kind == "dynamic":
             return _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options)
         t0 = time.perf_counter()
@@ -132,3 +143,33 @@ def _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options):
         write_dynamic_fields(od.path("plate.xdmf"), res)
     _commit(od, comm, result, history_table(result) if res.records else None)
     return result, ok
+
+
+def _run_eigen(scene, od, progress, form, petsc_options, comm, jit_options):
+    """run_fenicsx of a modal or buckling scene (formulation.fenicsx.modal), about the reference or the static
+    state (a failed static solve: no modes, not ok); modes.xdmf holds the mode shapes."""
+    t0 = time.perf_counter()
+    problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
+    setup = time.perf_counter() - t0
+    a = scene.analysis
+    try:
+        u, lam, res = modal.linearisation_state(problem, scene, progress, petsc_options)
+    except FenicsxSolveError as exc:
+        timing = dict(exc.result.timing, setup=setup, jit=problem.timing["jit"])
+        eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
+        result = eigen_result_dict(scene, "fenicsx", problem, problem.nf, result_of(scene, exc.result, timing), [], eigen, timing)
+        _commit(od, comm, result)
+        return result, False
+    static = result_of(scene, res, {}) if res is not None else None
+    t_static = dict(res.timing) if res is not None else {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0}
+    solve = modal.modal if a.kind == "modal" else modal.buckling
+    entries, fields, eigen, t_eigen = solve(problem, scene, u, lam)
+    timing = {"setup": setup, "static": t_static["total"], "eigen": t_eigen["linear_solve"],
+              "assembly": t_static["assembly"] + t_eigen["assembly"], "linear_solve": t_static["linear_solve"] + t_eigen["linear_solve"],
+              "total": time.perf_counter() - t0, "jit": problem.timing["jit"], "jit_forms": dict(problem.jit_seconds)}
+    extra = {"mpi": {"ranks": comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
+    result = eigen_result_dict(scene, "fenicsx", problem, problem.nf, static, entries, eigen, timing, extra)
+    if od is not None and fields:
+        modal.write_modes(problem, od.path("modes.xdmf"), fields)
+    _commit(od, comm, result)
+    return result, len(entries) == a.modes

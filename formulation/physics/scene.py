@@ -100,6 +100,10 @@ class Analysis:
     initial: str = "rest"  # "rest" | "static" (static equilibrium under the loads at t = 0)
     rayleigh_alpha: float = 0.0  # C = alpha M + beta K0
     rayleigh_beta: float = 0.0
+    # eigenvalue analyses (kind = "modal" / "buckling")
+    modes: int = 6  # how many eigenpairs
+    about: str = "reference"  # "reference" | "static" (linearised about the static state under the scene's loads)
+    electrodes: str = "open"  # modal: "open" (sensor voltages condensed) | "short" (held at 0)
 
 
 @dataclass(frozen=True)
@@ -358,7 +362,8 @@ def parse_scene(data, path=""):
     _check_histories(analysis, patches, point_loads, histories, materials, base)
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
-    _check_supported_and_loaded(supports, point_loads, patches)
+    _check_supported_and_loaded(supports, point_loads, patches, analysis)
+    _check_buckling_sensors(analysis, patches)
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(point_loads),
@@ -462,6 +467,7 @@ def _loads(tab, L, W):
     return point_loads
 
 
+ANALYSIS_KINDS = ("static", "dynamic", "modal", "buckling")
 #: bounds of the [analysis] integers (far above any use; a run within them ends in reasonable time)
 MAX_LOAD_STEPS, MAX_QUADRATURE, MAX_ITERATIONS, MAX_CUTBACKS = 100_000, 10, 1000, 40
 #: the most time steps a dynamic analysis may ask for (end_time / time_step)
@@ -472,7 +478,7 @@ def _analysis(an):
     """[analysis]: the Analysis (static settings, and the dynamic ones for kind = "dynamic")."""
     _check_keys(an, tuple(Analysis.__dataclass_fields__), "analysis")
     return Analysis(
-        kind=_choice(an, "kind", "analysis", ("static", "dynamic"), "static"),
+        kind=_choice(an, "kind", "analysis", ANALYSIS_KINDS, "static"),
         curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
         load_steps=_integer(an, "load_steps", "analysis", 10, maximum=MAX_LOAD_STEPS),
         quadrature=_integer(an, "quadrature", "analysis", 5, maximum=MAX_QUADRATURE),
@@ -482,6 +488,7 @@ def _analysis(an):
         max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0, maximum=MAX_CUTBACKS),
         linear_solver=_choice(an, "linear_solver", "analysis", ("direct", "iterative"), "direct"),
         **_dynamic_settings(an),
+        **_eigen_settings(an),
     )
 
 
@@ -517,12 +524,46 @@ def _check_stack_resolution(base, patches):
                                      f"{total:g} m (laminate.base.thickness {base.thickness:g} m); the layer cannot be resolved")
 
 
-def _check_supported_and_loaded(supports, point_loads, patches):
-    """A static solution needs a support, and something must load the plate."""
+def _check_supported_and_loaded(supports, point_loads, patches, analysis):
+    """A static solution needs a support, and something must load the plate (not a modal analysis about the reference)."""
     if not supports["clamped"] and not supports["pinned"]:
         raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
+    if analysis.kind == "modal" and analysis.about == "reference":
+        return
     if not point_loads and not any(lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
         raise SceneError("loads: the scene has neither point loads nor actuator voltages")
+
+
+def _check_buckling_sensors(analysis, patches):
+    """Linear buckling is for scenes without sensor layers (their open-circuit voltages are not condensed there)."""
+    if analysis.kind != "buckling":
+        return
+    for i, p in enumerate(patches):
+        for side in ("top", "bottom"):
+            if any(lay.role == "sensor" for lay in getattr(p, side)):
+                raise SceneError(f"patches[{i}].{side}: a sensor layer; kind = \"buckling\" takes scenes without sensors")
+
+
+EIGEN_KEYS = ("modes", "about", "electrodes")
+#: the most eigenpairs an eigenvalue analysis may ask for
+MAX_MODES = 1000
+
+
+def _eigen_settings(an):
+    """[analysis] keys of a modal or buckling analysis (modes, about; electrodes for modal only); refused elsewhere."""
+    kind = an.get("kind", "static")
+    allowed = {"modal": EIGEN_KEYS, "buckling": EIGEN_KEYS[:2]}.get(kind, ())
+    for key in EIGEN_KEYS:
+        if key in an and key not in allowed:
+            need = 'kind = "modal"' if key == "electrodes" else 'kind = "modal" or "buckling"'
+            raise SceneError(f"analysis.{key}: only for {need}")
+    if not allowed:
+        return {}
+    out = {"modes": _integer(an, "modes", "analysis", 6, maximum=MAX_MODES),
+           "about": _choice(an, "about", "analysis", ("reference", "static"), "reference")}
+    if kind == "modal":
+        out["electrodes"] = _choice(an, "electrodes", "analysis", ("open", "short"), "open")
+    return out
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
@@ -581,11 +622,11 @@ def _check_histories(analysis, patches, point_loads, histories, materials, base)
             raise SceneError(f"{where}: time histories need [analysis] kind = \"dynamic\"")
         if name != "constant" and name not in histories:
             raise SceneError(f"{where}: unknown history {name!r} (defined: {', '.join(histories) or 'none'})")
-    if analysis.kind == "dynamic":
+    if analysis.kind in ("dynamic", "modal"):
         used = {base.material} | {lay.material for p in patches for lay in p.top + p.bottom}
         for name in sorted(used):
             if materials[name].density is None:
-                raise SceneError(f"materials.{name}.density: required for a dynamic analysis")
+                raise SceneError(f"materials.{name}.density: required for a {analysis.kind} analysis")
 
 
 MESHERS = ("structured", "gmsh")

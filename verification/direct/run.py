@@ -8,6 +8,7 @@ import numpy as np
 
 from formulation.results import (
     dynamic_result_dict,
+    eigen_result_dict,
     history_entry,
     history_table,
     output_directory,
@@ -18,6 +19,7 @@ from formulation.results import (
     write_time_series,
     write_vtu,
 )
+from verification.direct import modal
 from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
 from verification.direct.model import System, build_model
 from verification.direct.post import element_sensor_field, nodal_displacements, point_displacement, sensor_voltages
@@ -74,6 +76,14 @@ def run_direct(scene, out=None, progress=True, form=None):
     anything is built; the files move into it when the run is over."""
     with output_directory(out) as od:
         model = build_model(scene, form=form)
+        if scene.analysis.kind in ("modal", "buckling"):
+            result, ok, frames = _run_eigen(scene, model, progress)
+            if od is not None:
+                if frames:
+                    write_time_series(od.path("modes.xdmf"), model.mesh.nodes, model.mesh.elements, frames)
+                write_json(od.path("result.json"), result)
+                od.commit()
+            return result, ok
         if scene.analysis.kind == "dynamic":
             result, ok, res = _run_dynamic(scene, model, progress)
             if od is not None:
@@ -117,3 +127,28 @@ def _run_dynamic(scene, model, progress):
     except DynamicError as exc:
         res, ok = exc.result, False
     return dynamic_result_of(scene, res), ok, res
+
+
+def _run_eigen(scene, model, progress):
+    """(result dict, ok, mode-shape frames) of a modal or buckling analysis (verification.direct.modal), about
+    the reference or the static state under the scene's loads (a failed static solve: no modes, not ok)."""
+    a = scene.analysis
+    system = System(model, reduced=True)
+    u, lam, static, timing = system.initial(), 0.0, None, {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0}
+    if a.about == "static":
+        static_scene = dataclasses.replace(scene, analysis=dataclasses.replace(a, kind="static"))
+        try:
+            res = solve_static(static_scene, model, progress=progress)
+        except SolveError as exc:
+            static = result_of(scene, exc.result)
+            eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
+            return eigen_result_dict(scene, "direct", model, system.nf, static, [], eigen, exc.result.timing), False, []
+        u, lam, static, timing = res.u, 1.0, result_of(scene, res), dict(res.timing)
+    solve = modal.modal if a.kind == "modal" else modal.buckling
+    args = (a.electrodes, a.modes) if a.kind == "modal" else (a.modes,)
+    entries, shapes, eigen, t_eigen = solve(system, u, lam, *args)
+    timing = {"static": timing["total"], "total": timing["total"] + t_eigen["assembly"] + t_eigen["linear_solve"],
+              "assembly": timing["assembly"] + t_eigen["assembly"], "linear_solve": timing["linear_solve"] + t_eigen["linear_solve"],
+              "eigen": t_eigen["linear_solve"]}
+    result = eigen_result_dict(scene, "direct", model, system.nf, static, entries, eigen, timing)
+    return result, len(entries) == a.modes, modal.mode_frames(model, shapes)

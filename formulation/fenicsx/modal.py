@@ -1,0 +1,217 @@
+"""Modal analysis and linear buckling of the FEniCSx back end: SLEPc on the distributed PETSc matrices.
+
+The state u* is the reference configuration (lam = 0) or the static equilibrium under the scene's loads and
+actuator voltages (lam = 1, formulation.fenicsx.static.solve_static).  K = d2Pi/du2 at u* is the
+PlateProblem's compiled tangent (identity rows and columns on the supports), M the DynamicProblem's
+constant ANCF mass (zero on the supports and on the sensor voltages).
+
+Modal: K x = omega^2 M x as a generalized Hermitian problem (GHEP) with M positive semi-definite, solved
+by Krylov-Schur with shift-and-invert about 0, (K - 0 M)^-1 M factored by MUMPS LDL^T (K is indefinite:
+its voltage block is -perm A / h).  The supported coordinates and, for open electrodes, the sensor
+voltages have no mass: their eigenvalues are infinite, i.e. 0 for the shift-and-invert operator, never
+among the wanted ones, and SLEPc's purification (x <- (K)^-1 M x) keeps the converged eigenvectors out
+of that null space.  The voltages of a mode are therefore the open-circuit ones, phi = -K_pp^-1 K_pq x_q,
+without condensing anything (the direct back end condenses explicitly).  Short electrodes: the voltage
+rows and columns of K become identity rows (phi held at 0).
+
+Buckling ((K + lam K_sigma) x = 0): the pre-buckling path through u* is u* + s v with K v = -dR/dlam
+(R is affine in lam: dR/dlam = R(u*, 1) - R(u*, 0)); K_sigma = d/ds K(u* + s v, lam* + s) at s = 0 is
+assembled exactly: the UFL Gateaux derivative of the tangent form along v (the third variation of Pi)
+plus the explicit dK/dlam = K(u*, 1) - K(u*, 0) (K is affine in lam).  -K_sigma x = nu K x is a GHEP with
+K positive definite; the largest nu > 0 give the lowest positive factors lam = 1 / nu, reported as
+lam* + lam.  Sensor scenes are refused by the scene parser.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+from slepc4py import SLEPc
+
+from formulation.algorithms.eigen import buckling_entries, frequency_entries
+from formulation.fenicsx import dofs as dx
+from formulation.fenicsx import ufl_plate as up
+from formulation.fenicsx.dynamic_problem import DynamicProblem
+from formulation.fenicsx.output import write_time_series
+from formulation.fenicsx.static import FenicsxSolveError, default_linear_solver, mark_symmetric, solve_static
+
+#: relative tolerance of the converged eigenpairs (SLEPc's residual norm, relative to the eigenvalue)
+TOLERANCE = 1e-12
+
+
+def _factor_solver(comm, ksp):
+    """A direct factorization (MUMPS LDL^T where PETSc has MUMPS) for the spectral transformation."""
+    solver = default_linear_solver(comm)
+    ksp.setType("preonly")
+    pc = ksp.getPC()
+    pc.setType("cholesky" if solver == "mumps" else "lu")
+    pc.setFactorSolverType(solver)
+
+
+def _eps(comm, A, B, nev, which):
+    """A GHEP solver for A x = w B x: "target" (nearest 0 by shift-and-invert) or "largest" (B^-1 A)."""
+    eps = SLEPc.EPS().create(comm)
+    eps.setOperators(A, B)
+    eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
+    eps.setType(SLEPc.EPS.Type.KRYLOVSCHUR)
+    eps.setDimensions(nev=nev)
+    eps.setTolerances(tol=TOLERANCE, max_it=1000)
+    st = eps.getST()
+    if which == "target":
+        eps.setTarget(0.0)
+        eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_MAGNITUDE)
+        st.setType(SLEPc.ST.Type.SINVERT)
+        st.setShift(0.0)
+    else:
+        eps.setWhichEigenpairs(SLEPc.EPS.Which.LARGEST_REAL)
+        st.setType(SLEPc.ST.Type.SHIFT)
+    _factor_solver(comm, st.getKSP())
+    eps.setPurify(True)
+    return eps
+
+
+def _pairs(eps, A):
+    """(eigenvalues, eigenvectors) of every converged pair."""
+    values, vectors = [], []
+    for i in range(eps.getConverged()):
+        x = A.createVecRight()
+        values.append(eps.getEigenpair(i, x).real)
+        vectors.append(x)
+    return np.array(values), vectors
+
+
+def mode_fields(problem, x):
+    """(this rank's owned-vertex displacement (vertices, 3), first-slot sensor voltage per owned cell) of an
+    eigenvector, scaled so that its largest displacement component over all ranks is +1."""
+    n = problem.layout.n_vertices
+    disp = x.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP)[:, :3].copy()
+    local = float(np.abs(disp).max(initial=0.0))
+    biggest = problem.comm.allreduce(local, op=MPI.MAX)
+    rank = problem.comm.allreduce(problem.comm.rank if local == biggest else problem.comm.size, op=MPI.MIN)
+    sign = float(disp.flat[np.argmax(np.abs(disp))]) if problem.comm.rank == rank else 0.0
+    sign = problem.comm.allreduce(sign, op=MPI.SUM)
+    scale = 1.0 / sign
+    problem.set_state(x)
+    volt = problem.u.x.array[problem.sensor_table[:, 0]] * scale if problem.mesh.num_owned else np.zeros(0)
+    return {"displacement": disp * scale, "sensor_voltage": volt}
+
+
+def modal(problem, scene, u, lam):
+    """Lowest modes about (u, lam): (entries, [fields], eigen info, timing)."""
+    a = scene.analysis
+    t0 = time.perf_counter()
+    K = problem.tangent(u, lam)
+    M = DynamicProblem(problem, scene).M
+    if a.electrodes == "short" and problem.num_phi:
+        lo, hi = K.getOwnershipRange()
+        phi_rows = np.arange(lo, hi, dtype=PETSc.IntType)[~problem.q_mask]
+        K.zeroRowsColumns(phi_rows, diag=1.0)
+    mark_symmetric(K)
+    t1 = time.perf_counter()
+    eps = _eps(problem.comm, K, M, a.modes, "target")
+    eps.solve()
+    w2, X = _pairs(eps, K)
+    order = np.argsort(w2)[: a.modes]
+    fields = [mode_fields(problem, X[i]) for i in order]
+    eigen = {"method": "SLEPc Krylov-Schur GHEP, shift-invert (sigma = 0), MUMPS", "requested": a.modes,
+             "converged": int(len(order))}
+    for obj in [eps, K, M] + X:
+        obj.destroy()
+    return frequency_entries(w2[order], a.modes), fields, eigen, {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
+
+
+class GeometricStiffness:
+    """K_sigma = dK/du [v] + dK/dlam at a state (see the module docstring), assembled exactly."""
+
+    def __init__(self, problem):
+        self.problem = problem
+        _, K = up.residual_and_tangent(problem.Pi, problem.u)
+        self.v = fem.Function(problem.V, name="path_tangent")
+        # dK(du, dw)[v] = d/ds K(u + s v; du, dw) at s = 0: the third variation of Pi along v
+        self.form = problem._compile(ufl.derivative(K, problem.u, self.v), "tangent_derivative")
+        self.A = fem.petsc.create_matrix(self.form)
+
+    def path_tangent(self, u, lam, K):
+        """v with K v = -(R(u, 1) - R(u, 0)), zero on the supports."""
+        p = self.problem
+        r1, r0 = p.residual(u, 1.0, p.new_residual_vector()), p.residual(u, 0.0, p.new_residual_vector())
+        r1.axpy(-1.0, r0)
+        r1.scale(-1.0)
+        ksp = PETSc.KSP().create(p.comm)
+        ksp.setOperators(K)
+        _factor_solver(p.comm, ksp)
+        v = p.new_residual_vector()
+        ksp.solve(r1, v)
+        for obj in (ksp, r1, r0):
+            obj.destroy()
+        return v
+
+    def matrix(self, u, lam, v):
+        """K_sigma at (u, lam) along v (a new matrix; zero rows and columns on the supports)."""
+        p = self.problem
+        x = p.P.createVecLeft()
+        p.P.mult(v, x)
+        self.v.x.array[: x.getLocalSize()] = x.getArray(readonly=True)
+        self.v.x.scatter_forward()
+        p.set_state(u, lam)
+        self.A.zeroEntries()
+        fem.petsc.assemble_matrix(self.A, self.form)
+        self.A.assemble()
+        Ks = self.A.PtAP(p.P)
+        Ks.zeroRowsColumns(p.fixed.astype(PETSc.IntType), diag=0.0)
+        K1, K0 = p.tangent(u, 1.0), p.tangent(u, 0.0)
+        K1.axpy(-1.0, K0)  # dK/dlam (the identity rows on the supports cancel)
+        Ks.axpy(1.0, K1, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+        for obj in (x, K1, K0):
+            obj.destroy()
+        return Ks
+
+
+def buckling(problem, scene, u, lam):
+    """Lowest positive buckling factors about (u, lam): (entries, [fields], eigen info, timing)."""
+    a = scene.analysis
+    t0 = time.perf_counter()
+    K = problem.tangent(u, lam)
+    mark_symmetric(K)
+    geo = GeometricStiffness(problem)
+    v = geo.path_tangent(u, lam, K)
+    Ks = geo.matrix(u, lam, v)
+    Ks.scale(-1.0)
+    mark_symmetric(Ks)
+    t1 = time.perf_counter()
+    # -K_sigma x = nu K x, the largest nu (more than asked: negative nu, reversed loads, are dropped)
+    eps = _eps(problem.comm, Ks, K, 2 * a.modes + 2, "largest")
+    eps.solve()
+    nu, X = _pairs(eps, K)
+    entries, keep = buckling_entries(nu, a.modes)
+    for e in entries:
+        e["load_factor"] += lam
+    fields = [mode_fields(problem, X[i]) for i in keep]
+    eigen = {"method": "SLEPc Krylov-Schur GHEP (-K_sigma x = nu K x, largest nu), K_sigma by the UFL derivative",
+             "requested": a.modes, "converged": len(entries)}
+    for obj in [eps, K, Ks, v, geo.A] + X:
+        obj.destroy()
+    return entries, fields, eigen, {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
+
+
+def linearisation_state(problem, scene, progress, petsc_options):
+    """(u, lam, static result or None) the eigenproblem is linearised about; raises FenicsxSolveError."""
+    if scene.analysis.about == "reference":
+        return problem.initial(), 0.0, None
+    settings = dataclasses.replace(scene.analysis, kind="static")
+    res = solve_static(problem, settings, [p.at for p in scene.outputs], progress, petsc_options)
+    return res.u, 1.0, res
+
+
+def write_modes(problem, path, fields):
+    """modes.xdmf: one grid per mode ('time' = mode number), displacement per vertex, voltage per cell."""
+    write_time_series(problem, path, [(float(k + 1), f) for k, f in enumerate(fields)])
+
+
+__all__ = ["FenicsxSolveError", "buckling", "linearisation_state", "modal", "write_modes"]

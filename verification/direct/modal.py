@@ -1,0 +1,151 @@
+"""Modal analysis and linear buckling of the direct back end (the reference): SciPy ARPACK on a condensed system.
+
+The state u* the problem is linearised about is the reference configuration (lam = 0: no load, no actuator
+voltage) or the static equilibrium under the scene's loads and voltages (lam = 1, solved with the shared load
+stepping, verification.direct.static).  K = d2Pi/du2 at u* is this back end's analytic tangent.
+
+Modal (K_c x = omega^2 M x, shift-invert about 0).  The sensor voltages carry no inertia; they are
+condensed out explicitly.  Their block K_pp is diagonal (each electrode is one unknown whose only
+self-term is -perm A / h), so with phi = G x, G = -K_pp^-1 K_pq,
+
+    open electrodes:   K_c = K_qq - K_qp K_pp^-1 K_pq  (= K_qq + K_qp G: the piezo stiffening)
+    short electrodes:  K_c = K_qq                       (phi = 0)
+
+M is the constant ANCF mass on the free coordinates.
+
+Buckling ((K + lam K_sigma) x = 0).  The pre-buckling path through u* is u(lam*+s) = u* + s v with
+v = -K^-1 dR/dlam (R = dPi/du is affine in lam: the forces and the actuator resultants scale with it,
+dR/dlam = R(u*, 1) - R(u*, 0)); K_sigma is the derivative of the tangent along that path,
+
+    K_sigma = d/ds K(u* + s v, lam* + s) at s = 0  ~  [K(u* + h v, lam* + h) - K(u* - h v, lam* - h)] / (2 h)
+
+(a central difference: exact for the quartic membrane energy and the linear curvature, O(h^2) otherwise,
+h from formulation.algorithms.eigen.difference_step).  It holds the stress stiffness of the pre-buckling
+membrane forces and moments and the initial-displacement terms.  -K_sigma x = nu K x (K positive definite)
+gives lam = 1 / nu; the load factor reported is lam* + lam (the total factor of the scene's loads at
+buckling, the linear estimate from the state u*).  Sensor scenes are refused by the scene parser.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from formulation.algorithms.eigen import buckling_entries, difference_step, frequency_entries
+from verification.direct.model import element_mass
+from verification.direct.post import element_sensor_field
+
+
+def condensation(K, nf, electrodes):
+    """(K_c, G): the stiffness on the free coordinates with the voltages condensed out (phi = G x), G None
+    for short electrodes or no sensors."""
+    K = K.tocsr()
+    Kqq = K[:nf, :nf]
+    if K.shape[0] == nf or electrodes == "short":
+        return Kqq, None
+    Kpp = K[nf:, nf:]
+    d = Kpp.diagonal()
+    if (Kpp - sp.diags(d)).count_nonzero():
+        raise RuntimeError("modal: the sensor-voltage block is not diagonal")
+    G = -(sp.diags(1.0 / d) @ K[nf:, :nf])
+    return (Kqq + K[:nf, nf:] @ G).tocsr(), G.tocsr()
+
+
+def mass_on_free(system):
+    """The constant ANCF mass on the free coordinates."""
+    return system.matrix(element_mass(system.model)).tocsr()[: system.nf, : system.nf]
+
+
+def lowest_pairs(A, B, k, sigma=None, which="LM"):
+    """k eigenpairs of A x = w B x (B positive definite): nearest ``sigma`` (shift-invert) or the largest
+    algebraic (which = "LA", no shift); densely only when k >= n - 1 (ARPACK's limit: the dense solver loses
+    the small eigenvalues' relative accuracy, about 1e-6 on a strip's first mode, to the membrane stiffness).
+    Returns (w, X) unsorted."""
+    n = A.shape[0]
+    k = min(k, n)
+    if k >= n - 1:
+        w, X = sla.eigh(A.toarray(), B.toarray())
+        order = np.argsort(np.abs(w - sigma)) if sigma is not None else np.argsort(-w)
+        return w[order[:k]], X[:, order[:k]]
+    if sigma is not None:
+        return spla.eigsh(A.tocsc(), k, M=B.tocsc(), sigma=sigma, which=which, tol=0.0)
+    return spla.eigsh(A.tocsc(), k, M=B.tocsc(), which=which, tol=0.0)
+
+
+def normalised(system, x, G):
+    """(nodal displacement (nodes, 3), voltages) of an eigenvector x of the free coordinates, scaled so that
+    its largest displacement component is +1."""
+    model = system.model
+    q = np.zeros(model.num_q)
+    q[system.free] = x
+    disp = q.reshape(-1, 9)[:, :3]
+    k = np.argmax(np.abs(disp))
+    scale = 1.0 / disp.flat[k]
+    phi = (G @ x) * scale if G is not None else np.zeros(model.num_phi)
+    return disp * scale, phi
+
+
+def modal(system, u, lam, electrodes, modes):
+    """Lowest modes about the state (u, lam): (entries, shapes [(displacement, voltages)], eigen info, timing)."""
+    t0 = time.perf_counter()
+    K = system.residual(u, lam)[1]
+    Kc, G = condensation(K, system.nf, electrodes)
+    M = mass_on_free(system)
+    t1 = time.perf_counter()
+    w2, X = lowest_pairs(Kc, M, modes, sigma=0.0)
+    order = np.argsort(w2)
+    shapes = [normalised(system, X[:, i], G) for i in order]
+    eigen = {"method": "scipy eigsh shift-invert (sigma = 0), voltages condensed", "requested": modes, "converged": len(w2)}
+    timing = {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
+    return frequency_entries(w2[order], modes), shapes, eigen, timing
+
+
+def path_tangent(system, u, lam, K):
+    """v = du/dlam along the equilibrium path at (u, lam): K v = -(R(u, 1) - R(u, 0))."""
+    dR = system.residual(u, 1.0, tangent=False)[0] - system.residual(u, 0.0, tangent=False)[0]
+    return spla.spsolve(K.tocsc(), -dR)
+
+
+def geometric_stiffness(system, u, lam, v):
+    """K_sigma = d/ds K(u + s v, lam + s) by a central difference (see the module docstring)."""
+    model = system.model
+    kind = system.free % 9
+    size = max(model.scene.length, model.scene.width)
+    scaled = np.where(kind < 3, v[: system.nf] / size, v[: system.nf])  # positions per plate size, gradients as they are
+    h = difference_step(np.abs(scaled).max(initial=0.0))
+    Kp = system.residual(u + h * v, lam + h)[1]
+    Km = system.residual(u - h * v, lam - h)[1]
+    return ((Kp - Km) / (2.0 * h)).tocsr()
+
+
+def buckling(system, u, lam, modes):
+    """Lowest positive buckling factors about (u, lam): (entries, shapes, eigen info, timing)."""
+    t0 = time.perf_counter()
+    K = system.residual(u, lam)[1].tocsr()
+    v = path_tangent(system, u, lam, K)
+    Ks = geometric_stiffness(system, u, lam, v)
+    t1 = time.perf_counter()
+    # -K_sigma x = nu K x: the largest nu are the lowest positive factors 1 / nu (ask for some more:
+    # negative nu, buckling under reversed loads, are dropped)
+    nu, X = lowest_pairs(-Ks, K, min(2 * modes + 2, system.nf), which="LA")
+    entries, keep = buckling_entries(nu, modes)
+    for e in entries:
+        e["load_factor"] += lam
+    shapes = [normalised(system, X[:, i], None) for i in keep]
+    eigen = {"method": "scipy eigsh (-K_sigma x = nu K x, largest nu), K_sigma by central difference",
+             "requested": modes, "converged": len(entries)}
+    timing = {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
+    return entries, shapes, eigen, timing
+
+
+def mode_frames(model, shapes):
+    """XDMF time-series frames of the mode shapes: 'time' = mode number, nodal displacement, element voltage."""
+    frames = []
+    for k, (disp, phi) in enumerate(shapes):
+        volt, _ = element_sensor_field(model, phi)
+        frames.append((float(k + 1), {"displacement": disp}, {"sensor_voltage": volt}))
+    return frames

@@ -15,7 +15,7 @@ from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_o
 from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, check_petsc_options, solve_static
-from formulation.physics.scene import SceneError
+from formulation.physics.scene import SceneError, check_mode_count
 from formulation.results import (
     eigen_result_dict,
     history_table,
@@ -152,6 +152,7 @@ def _run_eigen(scene, od, progress, form, petsc_options, comm, jit_options):
     problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
     setup = time.perf_counter() - t0
     a = scene.analysis
+    check_mode_count(a, problem.nf)
     try:
         u, lam, res = modal.linearisation_state(problem, scene, progress, petsc_options)
     except FenicsxSolveError as exc:

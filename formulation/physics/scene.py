@@ -534,6 +534,12 @@ def _check_supported_and_loaded(supports, point_loads, patches, analysis):
         raise SceneError("loads: the scene has neither point loads nor actuator voltages")
 
 
+def check_mode_count(analysis, free):
+    """A modal or buckling analysis asks for fewer modes than the mesh has free coordinates (each back end asks)."""
+    if analysis.kind in ("modal", "buckling") and analysis.modes > free:
+        raise SceneError(f"analysis.modes: {analysis.modes} modes asked, but the mesh has {free} free coordinates")
+
+
 def _check_buckling_sensors(analysis, patches):
     """Linear buckling is for scenes without sensor layers (their open-circuit voltages are not condensed there)."""
     if analysis.kind != "buckling":

@@ -19,6 +19,7 @@ from formulation.results import (
     write_time_series,
     write_vtu,
 )
+from formulation.physics.scene import check_mode_count
 from verification.direct import modal
 from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
 from verification.direct.model import System, build_model
@@ -134,6 +135,7 @@ def _run_eigen(scene, model, progress):
     the reference or the static state under the scene's loads (a failed static solve: no modes, not ok)."""
     a = scene.analysis
     system = System(model, reduced=True)
+    check_mode_count(a, system.nf)
     u, lam, static, timing = system.initial(), 0.0, None, {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0}
     if a.about == "static":
         static_scene = dataclasses.replace(scene, analysis=dataclasses.replace(a, kind="static"))

@@ -8,9 +8,11 @@ Measured errors (the tolerances are about 10x these):
 - open against short electrodes, bimorph strip 32 x 2: k^2 of modes 1-3 off the laminate value by 1.5e-3, 6.4e-4, 4.3e-4
   (the clamp holds the anticlastic curvature near the root; element electrodes average the voltage);
 - about a static state: cantilever under a dead axial tip tension of 50 N, modes 1-3 against the beam-column
-  determinant 3.7e-5, 3.0e-5, 5.4e-5; clamped-clamped strip with actuators on both faces at -30 V (tension -N_E W):
-  ~1e-4; the cantilever with the same actuators moves by the free strain only (|df/f| <= 8 eps_free);
-- buckling: cantilever under axial compression against Euler pi^2 EI / (4 L^2): 6e-7 (16 x 1, modes 1-3: 1, 9, 25);
+  determinant 3.7e-5, 3.0e-5, 5.4e-5; clamped-clamped strip with actuators on both faces at -+30 V (axial force
+  -N_E W): 1.5e-5, 3.8e-5, 1.4e-4; the cantilever with the same actuators moves by the free strain only
+  (|df/f| <= 8.2 eps_free);
+- buckling: cantilever under axial compression against Euler pi^2 EI / (4 L^2), 16 x 1, linear curvature, modes 1-3
+  (1, 9, 25): 2.3e-7, 1.8e-5, 1.3e-4; about the static state at half that load: 9e-7;
   simply supported square plate under equal biaxial actuator compression against 2 pi^2 D / a^2: -2.9e-3 at 16 x 16;
 - back ends: frequencies and factors agree to 1e-8 .. 2e-8 (relative).
 """
@@ -103,7 +105,7 @@ def test_actuator_voltage_moves_a_clamped_strip_and_not_a_cantilever(voltage):
     still = [w / (2 * math.pi) for w in ref.beam_frequencies(EI, rho_A, st.L_STRIP, 0.0, "CC", 3)]
     got = frequencies(run(scene, "direct"))
     assert np.all(rel(expect, still) > 0.05)  # a large shift
-    assert np.all(rel(got, expect) < 2e-3)
+    assert np.all(rel(got, expect) < 1.5e-3)  # measured 1.5e-5, 3.8e-5, 1.4e-4
     scene, _ = actuated("CF", voltage)
     free_strain = abs(n_e / sec.A[0, 0])
     base = frequencies(run(st.strip_scene(16, modes=3, patches=[st.actuator_patch(0.0)]), "direct"))
@@ -112,19 +114,19 @@ def test_actuator_voltage_moves_a_clamped_strip_and_not_a_cantilever(voltage):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_compressed_cantilever_buckles_at_the_euler_load(backend):
-    """Axial tip force P = pi^2 EI / (4 L^2): factors 1, 9, 25 (measured 6e-7, 1e-5, 1e-4 at 16 x 1, linear curvature)."""
+    """Axial tip force P = pi^2 EI / (4 L^2): factors 1, 9, 25 (measured 2.3e-7, 1.8e-5, 1.3e-4 at 16 x 1, linear curvature)."""
     P = ref.euler_column(st.EI_STRIP, st.L_STRIP)
     result = run(st.strip_scene(16, kind="buckling", modes=3, tip_force=-P, ny=1, form="linear"), backend)
     got = [m["load_factor"] for m in result["modes"]]
-    assert np.all(rel(got, [1.0, 9.0, 25.0]) < [1e-5, 2e-4, 2e-3])
+    assert np.all(rel(got, [1.0, 9.0, 25.0]) < [3e-6, 2e-4, 1.5e-3])
 
 
 def test_buckling_about_a_static_state_keeps_the_critical_load():
     """Linearised about the static state at half the Euler load, the estimate of the critical factor stays 2
-    (the pre-buckling path is nearly linear: measured 1e-6)."""
+    (the pre-buckling path is nearly linear: measured 9e-7)."""
     P = ref.euler_column(st.EI_STRIP, st.L_STRIP)
     result = run(st.strip_scene(16, kind="buckling", modes=1, tip_force=-P / 2, ny=1, about="static", load_steps=1), "direct")
-    assert abs(result["modes"][0]["load_factor"] - 2.0) < 2e-4
+    assert abs(result["modes"][0]["load_factor"] - 2.0) < 1e-5
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

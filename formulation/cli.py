@@ -81,7 +81,7 @@ def _describe(scene, limit):
         lines.append("    electric unknowns: none (no sensor layers)")
     if not scene.has_piezo:
         lines.append("    piezo terms: none (no piezo layers)")
-    lines.append(f"    mass matrix: {'none (static)' if scene.analysis.kind == 'static' else 'yes'}")
+    lines.append(f"    mass matrix: {'yes' if scene.analysis.kind in ('dynamic', 'modal') else 'none (' + scene.analysis.kind + ')'}")
     a = scene.analysis
     lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {a.load_steps} load steps, "
                  f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}")

@@ -15,6 +15,7 @@ import numpy as np
 
 from formulation.fenicsx import run_fenicsx
 from formulation.physics.scene import load_scene, parse_scene
+from verification.analytic import modal as modal_ref
 from verification.analytic.references import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
 from verification.direct.model import build_model
 from verification.direct.post import strains_at
@@ -22,6 +23,7 @@ from verification.direct.run import run_direct
 from verification.direct.static import solve_static
 from verification.paper import SCENES, case1
 from verification.peers import exudyn as peer_exudyn
+from verification.studies import modal as modal_study
 
 
 @dataclass
@@ -321,3 +323,56 @@ def backends_agree_full():
     for form in ("simplified", "linear"):
         cases.append((f"paper case 3a, {form} curvature", _scene_file("case3a", analysis={"curvature": form})))
     return agreement_checks(cases)
+
+
+# --------------------------------------------------------------------------- modal analysis and linear buckling
+def _modes(scene, backend="direct"):
+    result, wall = _run(scene, backend)
+    key = "frequency" if scene.analysis.kind == "modal" else "load_factor"
+    return [m[key] for m in result["modes"]], wall
+
+
+@check(quick=True)
+def modal_and_buckling():
+    """Frequencies and buckling factors against beam and plate theory (verification.studies.modal, analytic.modal)."""
+    out = []
+    freqs, wall = modal_study.bending_modes(modal_study.strip_scene(16, modes=8))
+    for k, (f, r) in enumerate(zip(freqs, modal_study.strip_reference("CF"), strict=True)):
+        out.append(Check("cantilever strip (16 x 2)", f"bending mode {k + 1} (Hz)", f, r, "Euler-Bernoulli", (1.5e-6, 5e-5, 4e-4)[k],
+                         wall=wall if k == 0 else 0.0))
+    for supports, source, tol in (("SS", "Navier (exact)", 2e-2), ("CC", "Leissa 1969, Table 4.23", 4e-2)):
+        f, wall = modal_study.plate_frequencies(16, supports, modes=1)
+        out.append(Check(f"square plate {supports} (16 x 16)", "mode 1 (Hz)", f[0], modal_study.plate_reference(supports, 1)[0],
+                         source, tol, wall=wall))
+    t0 = time.perf_counter()
+    f = {el: modal_study.bending_modes(modal_study.strip_scene(32, modes=8, patches=[modal_study.bimorph_patch()], electrodes=el))[0]
+         for el in ("open", "short")}
+    sec = modal_study.section(modal_study.strip_scene(1, patches=[modal_study.bimorph_patch()]), ["bimorph"])
+    out.append(Check("bimorph strip, element electrodes (32 x 2)", "k^2 = (f_oc^2 - f_sc^2) / f_sc^2, mode 1",
+                     (f["open"][0] ** 2 - f["short"][0] ** 2) / f["short"][0] ** 2,
+                     modal_ref.strip_coupling(sec.A, sec.B, sec.D, sec.sensors), "laminate constants (open sensors condensed)",
+                     1.5e-2, wall=time.perf_counter() - t0))
+    got, wall = _modes(modal_study.strip_scene(16, modes=1, about="static", tip_force=50.0, load_steps=2))
+    out.append(Check("cantilever strip, axial tip tension 50 N (16 x 2)", "mode 1 about the static state (Hz)", got[0],
+                     modal_study.strip_reference("CF", 50.0, 1)[0], "beam-column determinant (dead axial load)", 5e-4, wall=wall))
+    P = modal_ref.euler_column(modal_study.EI_STRIP, modal_study.L_STRIP)
+    scene = modal_study.strip_scene(16, kind="buckling", modes=1, tip_force=-P, ny=1, form="linear")
+    got, wall = _modes(scene)
+    out.append(Check("compressed cantilever strip (16 x 1)", "buckling factor of P = pi^2 EI / 4 L^2", got[0], 1.0, "Euler column",
+                     3e-6, wall=wall))
+    got_f, wall_f = _modes(scene, "fenicsx")
+    out.append(Check("compressed cantilever strip (16 x 1)", "buckling factor, |fenicsx - direct| / direct", abs(got_f[0] / got[0] - 1),
+                     0.0, "direct back end", 1e-6, backend="fenicsx", absolute=True, wall=wall_f))
+    scene = modal_study.plate_scene(16, "SS", kind="buckling", modes=1, voltage=100.0)
+    sec = modal_study.section(scene, ["act"])
+    got, wall = _modes(scene)
+    out.append(Check("square plate SS, actuators on both faces (16 x 16)", "biaxial buckling factor", got[0],
+                     modal_ref.biaxial_buckling(sec.D[0, 0], modal_study.A_PLATE) / sec.actuator_totals()[0][0],
+                     "2 pi^2 D / a^2 (Timoshenko & Gere)", 3e-2, wall=wall))
+    scene = modal_study.strip_scene(16, modes=4, patches=[modal_study.bimorph_patch()])
+    a, _ = _modes(scene)
+    b, wall_f = _modes(scene, "fenicsx")
+    out.append(Check("bimorph strip, open electrodes (16 x 2)", "modes 1-4: max |f_fenicsx - f_direct| / f_direct",
+                     float(np.max(np.abs(np.array(b) / np.array(a) - 1))), 0.0, "direct back end", 1e-6, backend="fenicsx",
+                     absolute=True, wall=wall_f))
+    return out

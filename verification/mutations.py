@@ -52,6 +52,7 @@ FAST_TESTS = (
     "tests/verification/analytic/test_curvature_forms.py",
     "tests/verification/analytic/test_sensors.py",
     "tests/verification/analytic/test_supports.py",
+    "tests/verification/analytic/test_modal.py",
     "tests/verification/analytic/test_time_integration.py",
     "tests/verification/direct/test_kernels.py",
     "tests/verification/direct/test_direct_model.py",

@@ -19,6 +19,7 @@ from pathlib import Path
 from verification import checks as checks_mod
 from verification.paper import case1, case2, case3b, case3c
 from verification.paper.plotting import axes, save
+from verification.studies import modal as modal_study
 from verification.studies import stability as studies
 
 
@@ -158,7 +159,8 @@ def main(argv=None):
     skipped = []
     checks = run_checks(args.quick, log, skipped)
     log("work-precision study")
-    wp = studies.work_precision(meshes=(4, 8, 16) if args.quick else (4, 8, 16, 32))
+    meshes = (4, 8, 16) if args.quick else (4, 8, 16, 32)
+    wp = studies.work_precision(meshes=meshes) + modal_study.work_precision(meshes)
     log("stability study")
     stab = studies.stability(quick=args.quick) + studies.dynamic_time_steps(quick=args.quick)
     figures = [] if args.quick else paper_figures(Path(args.out), log)

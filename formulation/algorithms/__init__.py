@@ -3,6 +3,7 @@
 newton.py             the Newton stop test: energy norm |du.R| against the step's first one, or the
                       residual at its round-off floor (statics and dynamics alike)
 stepping.py           static load stepping: secant predictor, cut-back (halve) and regrowth (double)
+eigen.py              modal and buckling result entries from eigenvalues, the tangent's difference step
 generalized_alpha.py  Chung-Hulbert parameters, Newmark relations, modified Newton with a kept
                       factorization, step control (fixed with cut-back, or adaptive), the time loop
 

@@ -4,6 +4,7 @@ mesh.py     dolfinx mesh from a structured plate mesh, with the cell-orientation
 problem.py  compiled forms (formulation.fenicsx.ufl_plate), per-element data, the DOF map P, assembly
 static.py   PETSc SNES Newton inside the shared load stepping and stop test (formulation.algorithms)
 dynamic.py  the FEniCSx side (PETSc) of the shared generalized-alpha loop (formulation.algorithms)
+modal.py    modal analysis and linear buckling with SLEPc
 run.py      run_fenicsx: scene -> result dict (same shape as the direct back end) and field files
 """
 

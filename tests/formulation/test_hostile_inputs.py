@@ -140,9 +140,11 @@ SCENES = [
     ("about-unknown", scene(analysis={"kind": "modal", "about": "deformed"}), r"analysis\.about: must be one of"),
     ("electrodes-unknown", scene(analysis={"kind": "modal", "electrodes": "closed"}), r"analysis\.electrodes: must be one of"),
     ("electrodes-in-buckling", scene(analysis={"kind": "buckling", "electrodes": "open"}), r"analysis\.electrodes: only for kind = \"modal\""),
-    ("modal-without-density", scene(analysis={"kind": "modal"}, materials={**STATIC["materials"], "base": {"youngs_modulus": 70e9, "poisson_ratio": 0.3}}),
+    ("modal-without-density", scene(analysis={"kind": "modal"},
+                                    materials={**STATIC["materials"], "base": {"youngs_modulus": 70e9, "poisson_ratio": 0.3}}),
      r"materials\.base\.density: required for a modal analysis"),
-    ("buckling-with-sensor", scene(analysis={"kind": "buckling"}, patches=[{**STATIC["patches"][0], "top": {"material": "pzt", "thickness": 0.3e-3, "role": "sensor"}}]),
+    ("buckling-with-sensor", scene(analysis={"kind": "buckling"},
+                                   patches=[{**STATIC["patches"][0], "top": {"material": "pzt", "thickness": 0.3e-3, "role": "sensor"}}]),
      r"patches\[0\]\.top: a sensor layer; kind = \"buckling\""),
     # ---- the smaller items
     ("duplicate-output-names", scene(outputs={"points": [{"name": "tip", "at": [0.3, 0.05]}, {"name": "tip", "at": [0.2, 0.05]}]}),

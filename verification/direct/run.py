@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from formulation.physics.scene import check_mode_count
 from formulation.results import (
     dynamic_result_dict,
     eigen_result_dict,
@@ -19,7 +20,6 @@ from formulation.results import (
     write_time_series,
     write_vtu,
 )
-from formulation.physics.scene import check_mode_count
 from verification.direct import modal
 from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
 from verification.direct.model import System, build_model

@@ -88,9 +88,9 @@ def section(scene, names):
 def bending_modes(scene, count=3):
     """(frequencies Hz, run time s) of the first ``count`` bending modes of a strip (direct back end), told by
     their shapes: both long edges move out of the plane the same way."""
+    t0 = time.perf_counter()
     model = build_model(scene)
     system = System(model, reduced=True)
-    t0 = time.perf_counter()
     entries, shapes, _, _ = direct_modal.modal(system, system.initial(), 0.0, scene.analysis.electrodes, scene.analysis.modes)
     wall = time.perf_counter() - t0
     nodes = model.mesh.nodes
@@ -134,3 +134,53 @@ def plate_reference(supports, count=4):
     if supports == "SS":
         return [w / (2 * math.pi) for w, _ in ref.navier_frequencies(D_PLATE, rho_h, A_PLATE, A_PLATE, count)]
     return [lam / A_PLATE**2 * math.sqrt(D_PLATE / rho_h) / (2 * math.pi) for lam in ref.LEISSA_CCCC[:count]]
+
+
+def _row(case, backend, mesh, result, reference, kind, wall):
+    return dict(case=case, backend=backend, mesh=mesh, form="exact", result=result, reference=reference, reference_kind=kind,
+                error=abs(result - reference) / abs(reference), wall=wall, newton="-")
+
+
+def work_precision(meshes=(4, 8, 16, 32), runners=None):
+    """Rows of the report's error-against-run-time table (verification.report): strip modes 1 and 3, the square
+    plates' first mode, the plate's biaxial buckling factor, on n x 2 strips and n x n plates.  ``runners``
+    {backend: run function} (default: both back ends where dolfinx is importable) run the plates."""
+    if runners is None:
+        from formulation.fenicsx.run import run_fenicsx
+
+        runners = {"direct": run_direct, "fenicsx": run_fenicsx}
+    rows = []
+    strip = strip_reference("CF")
+    for nx in meshes:
+        freqs, wall = bending_modes(strip_scene(nx, modes=8))
+        for k in (0, 2):
+            rows.append(_row(f"cantilever strip, bending mode {k + 1}", "direct", f"{nx} x 2", freqs[k], strip[k],
+                             "analytic (Euler-Bernoulli)", wall))
+    for backend, runner in runners.items():
+        for supports, kind in (("SS", "analytic (Navier)"), ("CC", "published (Leissa 1969)")):
+            reference = plate_reference(supports, 1)[0]
+            for n in meshes:
+                f, wall = plate_frequencies(n, supports, modes=1, backend_run=runner)
+                rows.append(_row(f"square plate {supports}, mode 1", backend, f"{n} x {n}", f[0], reference, kind, wall))
+        for n in meshes:
+            scene = plate_scene(n, "SS", kind="buckling", modes=1, voltage=100.0)
+            sec = section(scene, ["act"])
+            reference = ref.biaxial_buckling(sec.D[0, 0], A_PLATE) / sec.actuator_totals()[0][0]
+            t0 = time.perf_counter()
+            result, _ = runner(scene, progress=False)
+            rows.append(_row("square plate SS, biaxial buckling factor", backend, f"{n} x {n}", result["modes"][0]["load_factor"],
+                             reference, "analytic (2 pi^2 D / a^2)", time.perf_counter() - t0))
+    return rows
+
+
+def table(rows):
+    """Markdown lines of work_precision rows."""
+    lines = ["| case | back end | mesh | result | reference | error | wall (s) |", "|---|---|---|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['case']} | {r['backend']} | {r['mesh']} | {r['result']:.8g} | {r['reference']:.8g} ({r['reference_kind']}) | "
+                     f"{r['error']:.2e} | {r['wall']:.3f} |")
+    return lines
+
+
+if __name__ == "__main__":  # python -m verification.studies.modal: the table of reports/modal.md
+    print("\n".join(table(work_precision())))

@@ -59,7 +59,7 @@ def euler_bernoulli_mode(x):
 @pytest.mark.parametrize("backend", ["direct", "fenicsx"])
 def test_mode_shapes_in_modes_xdmf(backend, tmp_path):
     """ancf-plate run of a modal scene: result.json lists the modes, modes.xdmf one grid per mode (largest
-    displacement component +1); mode 1's u_z along the strip against the Euler-Bernoulli shape (measured 3e-6)."""
+    displacement component +1); mode 1's u_z along the strip against the Euler-Bernoulli shape (measured 2e-7)."""
     scene = st.strip_scene(16, modes=3)
     path = tmp_path / "strip.toml"
     path.write_text(dumps(scene.raw))
@@ -79,4 +79,4 @@ def test_mode_shapes_in_modes_xdmf(backend, tmp_path):
     assert math.isclose(np.abs(disp).max(), 1.0) and disp.flat[np.argmax(np.abs(disp))] == pytest.approx(1.0)
     edge = np.abs(points[:, 1]) < 1e-12
     x = points[edge, 0]
-    assert np.abs(disp[edge, 2] - euler_bernoulli_mode(x)).max() < 3e-5
+    assert np.abs(disp[edge, 2] - euler_bernoulli_mode(x)).max() < 2e-6

@@ -111,7 +111,8 @@ def initial_static_state(scene, model, progress):
     """Static equilibrium under the loads and voltages at t = 0 (for initial = "static")."""
     loads = Loads(scene, model)
     n, m, w = loads.actuators(0.0)
-    static_model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w)
+    static_model = dataclasses.replace(model, f_ext=loads.forces(0.0), n_act=n, m_act=m, w_act=w,
+                                       follower_groups={"constant": loads.followers(0.0)} if model.follower_groups else {})
     static_scene = dataclasses.replace(scene, analysis=dataclasses.replace(scene.analysis, kind="static"))
     return solve_static(static_scene, static_model, progress=progress).u
 
@@ -145,6 +146,7 @@ def _run_eigen(scene, model, progress):
             static = result_of(scene, exc.result)
             eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
             return eigen_result_dict(scene, "direct", model, system.nf, static, [], eigen, exc.result.timing), False, []
+        system = res.system  # its supported coordinates at their prescribed values
         u, lam, static, timing = res.u, 1.0, result_of(scene, res), dict(res.timing)
     solve = modal.modal if a.kind == "modal" else modal.buckling
     args = (a.electrodes, a.modes) if a.kind == "modal" else (a.modes,)

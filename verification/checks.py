@@ -355,6 +355,13 @@ def modal_and_buckling():
     got, wall = _modes(modal_study.strip_scene(16, modes=1, about="static", tip_force=50.0, load_steps=2))
     out.append(Check("cantilever strip, axial tip tension 50 N (16 x 2)", "mode 1 about the static state (Hz)", got[0],
                      modal_study.strip_reference("CF", 50.0, 1)[0], "beam-column determinant (dead axial load)", 5e-4, wall=wall))
+    got, wall = _modes(modal_study.string_beam_scene(16, 200.0, modes=1))
+    out.append(Check("simply supported strip, line force 200 N on its end (16 x 2)", "mode 1 about the static state (Hz)",
+                     got[0], modal_study.string_beam(200.0, 1)[0], "string-beam formula", 1.5e-4, wall=wall))
+    N = modal_ref.uniaxial_buckling(modal_study.D_PLATE, modal_study.A_PLATE)
+    got, wall = _modes(modal_study.uniaxial_plate_scene(16, N))
+    out.append(Check("square plate SS, line force on x = L (16 x 16)", "uniaxial buckling factor of N = 4 pi^2 D / b^2", got[0], 1.0,
+                     "Timoshenko & Gere, sec. 9.2", 4e-2, wall=wall))
     P = modal_ref.euler_column(modal_study.EI_STRIP, modal_study.L_STRIP)
     scene = modal_study.strip_scene(16, kind="buckling", modes=1, tip_force=-P, ny=1, form="linear")
     got, wall = _modes(scene)

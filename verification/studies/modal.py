@@ -80,6 +80,49 @@ def plate_scene(n, supports="SS", kind="modal", modes=6, voltage=None, form="exa
     })
 
 
+def string_beam_scene(nx, tension, modes=3, load_steps=2, prescribed=False):
+    """The steel strip simply supported at both ends ([[boundary.fix]] u_z on x = 0 and x = L), held in-plane at
+    x = 0 (u_x) and at (0, 0) (u_y), pulled by a line force tension / W along x on x = L: N_xx = tension / W
+    uniform, so the string-beam formula holds exactly (nu = 0); modal about the static state.  ``prescribed``: the end
+    x = L moved by T L / EA ([[boundary.fix]] u_x with a displacement) instead of the line force."""
+    fixes = [{"edge": e, "components": ["uz"]} for e in ("x=0", "x=L")]
+    fixes += [{"edge": "x=0", "components": ["ux"]}, {"at": [0.0, 0.0], "components": ["uy"]}]
+    loads = {"line": [{"edge": "x=L", "force": [tension / W_STRIP, 0.0, 0.0]}]}
+    if prescribed:  # the end moved by T L / EA instead (a uniform strain, the same N_xx)
+        fixes.append({"edge": "x=L", "components": ["ux"], "displacement": [tension * L_STRIP / (E_STRIP * W_STRIP * H_STRIP)]})
+        loads = {}
+    return parse_scene({
+        "title": "strip under tension", "plate": {"length": L_STRIP, "width": W_STRIP},
+        "materials": {"steel": {"youngs_modulus": E_STRIP, "poisson_ratio": 0.0, "density": RHO_STRIP}},
+        "laminate": {"base": {"material": "steel", "thickness": H_STRIP}},
+        "mesh": {"nx": nx, "ny": 2}, "boundary": {"fix": fixes},
+        "loads": loads, "analysis": {"kind": "modal", "modes": modes, "about": "static", "load_steps": load_steps},
+    })
+
+
+def string_beam(tension, count=3):
+    """omega_n^2 = ((n pi / L)^4 EI + (n pi / L)^2 T) / rho_A of the strip, in Hz."""
+    return [math.sqrt(((n * math.pi / L_STRIP) ** 4 * EI_STRIP + (n * math.pi / L_STRIP) ** 2 * tension) / RHOA_STRIP) / (2 * math.pi)
+            for n in range(1, count + 1)]
+
+
+def uniaxial_plate_scene(n, line_force, form="exact", modes=1):
+    """The square aluminium plate simply supported on every edge ([[boundary.fix]] u_z, with its derivative along the
+    edge), held in-plane only at x = 0 (u_x) and at the corner (0, 0) (u_y), compressed by a line force
+    -line_force (N/m) along x on x = L: N_xx = -line_force, N_yy = N_xy = 0 everywhere (a uniform state meets every
+    in-plane condition)."""
+    fixes = [{"edge": e, "components": ["uz"]} for e in ("x=0", "x=L", "y=0", "y=W")]
+    fixes += [{"edge": "x=0", "components": ["ux"]}, {"at": [0.0, 0.0], "components": ["uy"]}]
+    return parse_scene({
+        "title": "square plate SS, uniaxial compression", "plate": {"length": A_PLATE, "width": A_PLATE},
+        "materials": {"al": {"youngs_modulus": E_PLATE, "poisson_ratio": NU_PLATE, "density": RHO_PLATE}},
+        "laminate": {"base": {"material": "al", "thickness": H_PLATE}},
+        "mesh": {"nx": n, "ny": n}, "boundary": {"fix": fixes},
+        "loads": {"line": [{"edge": "x=L", "force": [-line_force, 0.0, 0.0]}]},
+        "analysis": {"kind": "buckling", "modes": modes, "curvature": form},
+    })
+
+
 def section(scene, names):
     """The per-area constants (A, B, D, rho_A, actuators, sensor slots c, z, k) of the stack under the named patches."""
     return cover_data(scene, [tuple(names)])[tuple(names)]
@@ -143,7 +186,7 @@ def _row(case, backend, mesh, result, reference, kind, wall):
 
 def work_precision(meshes=(4, 8, 16, 32), runners=None):
     """Rows of the report's error-against-run-time table (verification.report): strip modes 1 and 3, the square
-    plates' first mode, the plate's biaxial buckling factor, on n x 2 strips and n x n plates.  ``runners``
+    plates' first mode, the plate's uniaxial buckling factor, on n x 2 strips and n x n plates.  ``runners``
     {backend: run function} (default: both back ends where dolfinx is importable) run the plates."""
     if runners is None:
         from formulation.fenicsx.run import run_fenicsx
@@ -163,13 +206,10 @@ def work_precision(meshes=(4, 8, 16, 32), runners=None):
                 f, wall = plate_frequencies(n, supports, modes=1, backend_run=runner)
                 rows.append(_row(f"square plate {supports}, mode 1", backend, f"{n} x {n}", f[0], reference, kind, wall))
         for n in meshes:
-            scene = plate_scene(n, "SS", kind="buckling", modes=1, voltage=100.0)
-            sec = section(scene, ["act"])
-            reference = ref.biaxial_buckling(sec.D[0, 0], A_PLATE) / sec.actuator_totals()[0][0]
             t0 = time.perf_counter()
-            result, _ = runner(scene, progress=False)
-            rows.append(_row("square plate SS, biaxial buckling factor", backend, f"{n} x {n}", result["modes"][0]["load_factor"],
-                             reference, "analytic (2 pi^2 D / a^2)", time.perf_counter() - t0))
+            result, _ = runner(uniaxial_plate_scene(n, ref.uniaxial_buckling(D_PLATE, A_PLATE)), progress=False)
+            rows.append(_row("square plate SS, uniaxial buckling factor", backend, f"{n} x {n}", result["modes"][0]["load_factor"],
+                             1.0, "analytic (4 pi^2 D / b^2)", time.perf_counter() - t0))
     return rows
 
 

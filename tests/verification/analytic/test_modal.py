@@ -155,3 +155,23 @@ def test_back_ends_agree(scene):
     b = [m[key] for m in run(scene, "fenicsx")["modes"]]
     assert len(a) == len(b) == scene.analysis.modes
     assert np.all(rel(b, a) < 1e-6)
+
+
+@pytest.mark.parametrize("prescribed", [False, True], ids=["line-force", "prescribed-end"])
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_string_beam_under_a_line_force(backend, prescribed):
+    """Simply supported strip pulled by a line force on its end (N_xx uniform): omega_n^2 = ((n pi/L)^4 EI +
+    (n pi/L)^2 T) / rho_A, the string-beam formula; T = 200 N raises mode 1 five-fold (measured -1.1e-5, -1.2e-5,
+    2.0e-6 at 16 x 2: the static strain's geometric effect, T / EA = 2e-5); the same with the end moved by T L / EA."""
+    got = frequencies(run(st.string_beam_scene(16, 200.0, prescribed=prescribed), backend))
+    assert np.all(rel(got, st.string_beam(200.0)) < 1.5e-4)
+    assert got[0] > 4.5 * st.string_beam(0.0)[0]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_simply_supported_plate_under_uniaxial_compression(backend):
+    """Line force on x = L, in-plane free but for x = 0 and a corner: critical factors of N = 4 pi^2 D / b^2
+    against 1 and (2 + 1/2)^2 / 4 (modes m = 1, 2; measured -4.0e-3, -6.3e-3 at 16 x 16, order 2 from 8 x 8)."""
+    N = ref.uniaxial_buckling(st.D_PLATE, st.A_PLATE)
+    got = [m["load_factor"] for m in run(st.uniaxial_plate_scene(16, N, modes=2), backend)["modes"]]
+    assert np.all(rel(got, [1.0, 6.25 / 4.0]) < [4e-2, 6e-2])

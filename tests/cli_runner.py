@@ -1,7 +1,7 @@
 """Run ``ancf-plate`` in a subprocess under resource limits, and report its exit code, output and peak memory.
 
 The limits: CPU_SECONDS of CPU time (the kernel ends a runaway run; a wall-clock guard of
-WALL_SECONDS catches a run that blocks), ADDRESS_SPACE bytes of address space (a run that
+WALL_SECONDS, or the CPU budget where a test grants more, catches a run that blocks), ADDRESS_SPACE bytes of address space (a run that
 allocates without bound fails fast instead of taking the machine).  The peak resident memory is
 the child's own ru_maxrss (os.wait4), not the test process's.
 """
@@ -51,7 +51,9 @@ def run_cli(args, prefix=(), env=None, cwd=None, cpu_seconds=CPU_SECONDS):
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen(cmd, cwd=cwd or REPO, env=full_env, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
                                 preexec_fn=_limits(cpu_seconds), start_new_session=True)
-        deadline, killed = time.monotonic() + WALL_SECONDS, False
+        # a run granted more CPU time gets as much wall time: a 2-rank run on a loaded machine took
+        # over 120 s of wall time inside its 300 s CPU budget (Debian 13, load 10)
+        deadline, killed = time.monotonic() + max(WALL_SECONDS, cpu_seconds), False
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
             if pid:

@@ -3,7 +3,7 @@
 # Python with system site packages, the project installed editable with numpy pinned to Debian's.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PKGS="python3-dolfinx python3-petsc4py python3-mpi4py python3-gmsh python3-meshio python3-scipy \
+PKGS="python3-dolfinx python3-petsc4py python3-slepc4py python3-mpi4py python3-gmsh python3-meshio python3-scipy \
 python3-matplotlib python3-numba python3-venv python3-pip python3-dev python3-pytest python3-setuptools libopenblas0-pthread \
 mpi-default-bin g++ make"
 missing=()

@@ -127,10 +127,10 @@ def local_state(problem, u):
 
 def gather_state(problem, plate, state):
     """Rank 0: (nodal (N, 9) in global vertex order, sensor voltage per element (E,), centre strains (E n^2, 6)
-    in sub-cell order); None elsewhere."""
+    in sub-cell order, or None for a mode); None elsewhere."""
     glob, coords = _owned_vertices(problem)
     parts = problem.comm.gather((glob[: len(coords)], state["nodal"], problem.mesh.cell_ids, state["sensor_voltage"],
-                                 state["strains"]), root=0)
+                                 state.get("strains")), root=0)
     if problem.comm.rank:
         return None
     nodal = np.zeros((len(plate.nodes), dx.NCOMP))
@@ -138,8 +138,8 @@ def gather_state(problem, plate, state):
         nodal[g] = q
     by_id = np.argsort(np.concatenate([p[2] for p in parts]))
     volt = np.concatenate([p[3] for p in parts])[by_id]
-    strains = np.concatenate([p[4] for p in parts])[by_id]
-    return nodal, volt, strains.reshape(-1, 6)
+    strains = np.concatenate([p[4] for p in parts])[by_id].reshape(-1, 6) if parts[0][4] is not None else None
+    return nodal, volt, strains
 
 
 def field_grid(plate):
@@ -152,7 +152,9 @@ def field_grid(plate):
 
 def frame_fields(sp, nodal, volt, strains):
     """The fields of one state on the sampled grid: displacement (points); sensor voltage, membrane strain and
-    curvature (sub-cells)."""
+    curvature (sub-cells).  A mode (strains None): ``nodal`` is the increment, its interpolation the displacement."""
+    if strains is None:
+        return {"displacement": sp.interpolate(nodal), "sensor_voltage": volt[sp.element]}
     return {"displacement": sp.displacement(nodal), "sensor_voltage": volt[sp.element],
             "membrane_strain": strains[:, :3], "curvature": strains[:, 3:]}
 
@@ -170,10 +172,11 @@ def write_static_fields(problem, u, out_dir):
         fc.write_vtx(problem.comm, Path(out_dir) / "plate.bp", [problem.displacement_p1()])
 
 
-def write_time_series(problem, out_dir, frames):
-    """``plate.pvd`` + ``plate/`` in ``out_dir`` of frames [(t, local_state(...))] (collective; rank 0 writes)."""
+def write_time_series(problem, out_dir, frames, name="plate"):
+    """``name.pvd`` + ``name/`` in ``out_dir`` of frames [(t, local_state(...) or a mode's part)] (collective; rank 0
+    writes)."""
     plate = gather_plate(problem)
     gathered = [(t, gather_state(problem, plate, state)) for t, state in frames]
     if problem.comm.rank == 0:
         sp, grid = field_grid(plate)
-        write_series(out_dir, "plate", grid, [(t, frame_fields(sp, *g)) for t, g in gathered])
+        write_series(out_dir, name, grid, [(t, frame_fields(sp, *g)) for t, g in gathered])

@@ -55,12 +55,17 @@ class SampledPlate:
         nodal = np.asarray(nodal, dtype=float)
         return nodal[self.elements].reshape(len(self.elements), 12, 3)
 
-    def displacement(self, nodal):
-        """u = r - X at the merged sub-points, (P, 3), of a nodal state (N, 9)."""
+    def interpolate(self, nodal):
+        """sum_i S_i q_i at the merged sub-points, (P, 3), of nodal values (N, 9): the position of a state, or
+        the displacement of an increment (a mode shape)."""
         r = np.einsum("eps,esc->epc", self.values, self._coefficients(nodal))
         out = np.empty((len(self.points), 3))
         out[self.point_of.ravel()] = r.reshape(-1, 3)  # a merged point: any of its elements (equal values)
-        return out - self.points
+        return out
+
+    def displacement(self, nodal):
+        """u = r - X at the merged sub-points, (P, 3), of a nodal state (N, 9)."""
+        return self.interpolate(nodal) - self.points
 
     def centre_state(self, nodal):
         """g = (r_x, r_y, r_xx, r_yy, r_xy) at every sub-cell centre, (C, 15), sub-cells in ``cells`` order."""

@@ -4,7 +4,7 @@ Skipped where pvpython or xvfb-run is missing (ParaView is too large for every C
 changing the field files: ``apt-get install paraview python3-paraview xvfb``).  For the static FEniCSx
 and direct files of paper case 3a, a FEniCSx dynamic time series (case 4, coarse) and a labelled series
 (the form of the mode files), pvpython (tests/formulation/paraview_probe.py) opens each file, warps it by
-``displacement`` and colours it by every field; what ParaView reports is compared with the numbers
+``displacement`` and colours it by every field (a FEniCSx modal strip's modes.pvd too); what ParaView reports is compared with the numbers
 written (decoded independently, formulation.fields.read_vtu, 1e-12 relative), with result.json (time
 values, sensor voltages) and across the back ends (1e-8, their agreement); the screenshots must show
 the plate in more than one colour for every field that varies.
@@ -30,6 +30,7 @@ from verification.direct.model import System, build_model  # noqa: E402
 from verification.direct.post import field_grid, state_fields  # noqa: E402
 from verification.direct.run import run_direct  # noqa: E402
 from verification.direct.static import solve_static  # noqa: E402
+from verification.studies.modal import strip_scene  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not (shutil.which("pvpython") and shutil.which("xvfb-run")),
                                 reason="ParaView's pvpython or xvfb-run not installed")
@@ -60,8 +61,9 @@ def probed(tmp_path_factory):
     assert run_direct(case3a, out=tmp / "direct", progress=False)[1]
     assert run_fenicsx(case3a, out=tmp / "fenicsx", progress=False)[1]
     assert run_fenicsx(case4, out=tmp / "dynamic", progress=False)[1]
+    assert run_fenicsx(strip_scene(8, modes=2), out=tmp / "modal", progress=False)[1]
     files = {"direct": tmp / "direct/plate.vtu", "fenicsx": tmp / "fenicsx/plate.vtu",
-             "dynamic": tmp / "dynamic/plate.pvd", "modes": _modes_like(tmp / "modes")}
+             "dynamic": tmp / "dynamic/plate.pvd", "modal": tmp / "modal/modes.pvd", "modes": _modes_like(tmp / "modes")}
     png = tmp / "png"
     png.mkdir()
     cmd = ["xvfb-run", "-a", "pvpython", str(REPO / "tests/formulation/paraview_probe.py"), str(png), *map(str, files.values())]
@@ -78,7 +80,7 @@ def _close(a, b, scale, rtol=1e-12):
     return np.allclose(a, b, rtol=0, atol=rtol * scale)
 
 
-@pytest.mark.parametrize("kind", ["direct", "fenicsx", "dynamic", "modes"])
+@pytest.mark.parametrize("kind", ["direct", "fenicsx", "dynamic", "modal", "modes"])
 def test_paraview_reads_warps_and_colours_every_field(probed, kind):
     rep, path, result = probed[kind]
     assert rep["reader"] == ("PVDReader" if path.suffix == ".pvd" else "XMLUnstructuredGridReader")
@@ -87,6 +89,8 @@ def test_paraview_reads_warps_and_colours_every_field(probed, kind):
     assert _close(rep["times"], times, 1.0) and len(rep["times"]) == len(times) and "TimeValue" in rep["field_data"]
     if kind == "dynamic":
         assert _close(times, [h["t"] for h in result["history"]], 1.0)
+    if kind == "modal":
+        assert times == [float(m["index"]) for m in result["modes"]]
     for fr in rep["frames"]:
         _, _, (points, _, fields, _) = ours[int(np.argmin(np.abs(np.array(times) - fr["time"])))]
         u = fields["displacement"]
@@ -108,15 +112,15 @@ def test_paraview_reads_warps_and_colours_every_field(probed, kind):
                 assert _close(fr["colour"][name], a["magnitude"], scale), name
             else:  # a constant field: ParaView widens the colour range around it
                 assert fr["colour"][name][0] <= a["magnitude"][0] <= fr["colour"][name][1], name
-            _assert_picture(fr["png"][name], varies)
+            _assert_picture(fr["png"][name], varies, 0.005 if kind == "modal" else 0.05)  # the strip is 1 m x 5 cm
         assert size > 0
 
 
-def _assert_picture(png, varies):
+def _assert_picture(png, varies, least):
     img = image.imread(png)[..., :3]
     background = img[0, 0]
     plate = np.any(np.abs(img - background) > 1e-3, axis=-1)
-    assert plate.mean() > 0.05, png  # the plate fills part of the view
+    assert plate.mean() > least, png  # the plate fills part of the view
     if varies:  # more than one colour on the plate
         assert len(np.unique((img[plate] * 255).round().astype(int), axis=0)) > 1, png
 

@@ -78,3 +78,10 @@ def state_fields(model, sp, q, phi):
     volt, _ = element_sensor_field(model, phi)
     return {"displacement": sp.displacement(nodal), "sensor_voltage": volt[sp.element],
             "membrane_strain": epsilon_m(g)[0], "curvature": kappa(g, model.form, np.array([0.0, 0.0, 1.0]))[0]}
+
+
+def mode_fields(model, sp, dq, phi):
+    """Fields of a mode shape on the sampled grid: displacement = the interpolated nodal increment dq (nodes, 9),
+    sensor voltage (sub-cells)."""
+    volt, _ = element_sensor_field(model, phi)
+    return {"displacement": sp.interpolate(dq), "sensor_voltage": volt[sp.element]}

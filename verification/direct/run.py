@@ -7,8 +7,10 @@ import dataclasses
 import numpy as np
 
 from formulation.fields import write_grid, write_series
+from formulation.physics.scene import check_mode_count
 from formulation.results import (
     dynamic_result_dict,
+    eigen_result_dict,
     history_entry,
     history_table,
     output_directory,
@@ -17,9 +19,10 @@ from formulation.results import (
     write_csv,
     write_json,
 )
+from verification.direct import modal
 from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
 from verification.direct.model import System, build_model
-from verification.direct.post import field_grid, point_displacement, sensor_voltages, state_fields
+from verification.direct.post import field_grid, mode_fields, point_displacement, sensor_voltages, state_fields
 from verification.direct.static import SolveError, solve_static
 
 
@@ -59,6 +62,12 @@ def write_dynamic_fields(out_dir, res):
     write_series(out_dir, "plate", grid, [(rec["t"], state_fields(model, sp, *system.split(rec["u"]))) for rec in res.records])
 
 
+def write_mode_fields(out_dir, model, shapes):
+    """modes.pvd + modes/: one grid per mode (time value = mode number), verification.direct.post.mode_fields."""
+    sp, grid = field_grid(model)
+    write_series(out_dir, "modes", grid, [(float(k + 1), mode_fields(model, sp, dq, phi)) for k, (dq, phi) in enumerate(shapes)])
+
+
 def run_direct(scene, out=None, progress=True, form=None):
     """Solve (static or dynamic); write result.json and fields to ``out`` when given.  Returns (result, ok).
 
@@ -66,6 +75,14 @@ def run_direct(scene, out=None, progress=True, form=None):
     anything is built; the files move into it when the run is over."""
     with output_directory(out) as od:
         model = build_model(scene, form=form)
+        if scene.analysis.kind in ("modal", "buckling"):
+            result, ok, shapes = _run_eigen(scene, model, progress)
+            if od is not None:
+                if shapes:
+                    write_mode_fields(od.staging, model, shapes)
+                write_json(od.path("result.json"), result)
+                od.commit()
+            return result, ok
         if scene.analysis.kind == "dynamic":
             result, ok, res = _run_dynamic(scene, model, progress)
             if od is not None:
@@ -110,3 +127,30 @@ def _run_dynamic(scene, model, progress):
     except DynamicError as exc:
         res, ok = exc.result, False
     return dynamic_result_of(scene, res), ok, res
+
+
+def _run_eigen(scene, model, progress):
+    """(result dict, ok, mode shapes [(dq, voltages)]) of a modal or buckling analysis (verification.direct.modal), about
+    the reference or the static state under the scene's loads (a failed static solve: no modes, not ok)."""
+    a = scene.analysis
+    system = System(model, reduced=True)
+    check_mode_count(a, system.nf)
+    u, lam, static, timing = system.initial(), 0.0, None, {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0}
+    if a.about == "static":
+        static_scene = dataclasses.replace(scene, analysis=dataclasses.replace(a, kind="static"))
+        try:
+            res = solve_static(static_scene, model, progress=progress)
+        except SolveError as exc:
+            static = result_of(scene, exc.result)
+            eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
+            return eigen_result_dict(scene, "direct", model, system.nf, static, [], eigen, exc.result.timing), False, []
+        system = res.system  # its supported coordinates at their prescribed values
+        u, lam, static, timing = res.u, 1.0, result_of(scene, res), dict(res.timing)
+    solve = modal.modal if a.kind == "modal" else modal.buckling
+    args = (a.electrodes, a.modes) if a.kind == "modal" else (a.modes,)
+    entries, shapes, eigen, t_eigen = solve(system, u, lam, *args)
+    timing = {"static": timing["total"], "total": timing["total"] + t_eigen["assembly"] + t_eigen["linear_solve"],
+              "assembly": timing["assembly"] + t_eigen["assembly"], "linear_solve": timing["linear_solve"] + t_eigen["linear_solve"],
+              "eigen": t_eigen["linear_solve"]}
+    result = eigen_result_dict(scene, "direct", model, system.nf, static, entries, eigen, timing)
+    return result, len(entries) == a.modes, shapes

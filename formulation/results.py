@@ -21,8 +21,8 @@ import numpy as np
 
 from formulation.physics.scene import SceneError
 
-#: every file a run may write into --out (result.json is moved in last, and removed first); plate.xdmf and
-#: plate.h5 are the field files of earlier versions, removed like the others
+#: every file a run may write into --out (result.json is moved in last, and removed first); the .xdmf and
+#: .h5 are the field files of earlier versions, removed like the others
 TRASH = ".old-"  # a previous run's output directory moved into the staging directory to be removed
 OUTPUT_FILES = ("result.json", "plate.vtu", "plate.pvd", "plate", "plate.bp", "modes.pvd", "modes", "history.csv",
                 "plate.xdmf", "plate.h5", "modes.xdmf")

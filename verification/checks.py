@@ -275,6 +275,46 @@ def exudyn_peer():
     return out
 
 
+def small_release_scene(rho_inf, steps_per_period, periods=1.0, force=-1e-4):
+    """The first_frequency strip (8 x 1) released from a tip force ``force`` (w/L = 1e-5 at -1e-4 N: linear),
+    rho_inf and T / steps_per_period."""
+    scene, period = first_frequency_scene(end_periods=periods)
+    raw = scene.raw
+    raw["analysis"].update(time_step=period / steps_per_period, rho_inf=rho_inf)
+    for load in raw["loads"]["point"]:
+        load["force"] = [0.0, 0.0, force / 2]
+    return parse_scene(raw), period
+
+
+def exudyn_dynamic_histories(rho_inf, steps_per_period, periods=1.0, force=-1e-4):
+    """(times, Exudyn tip u_z, direct tip u_z, Exudyn wall, direct wall) of the released strip."""
+    scene, _ = small_release_scene(rho_inf, steps_per_period, periods, force)
+    t_peer, peer, wall_peer = peer_exudyn.solve_dynamic_exudyn(scene)
+    ours, wall = _run(scene)
+    uz = np.array([h["points"][0]["displacement"][2] for h in ours["history"]])
+    t = np.array([h["t"] for h in ours["history"]])
+    if len(t) != len(t_peer) or np.abs(t - t_peer).max() > 1e-9 * t[-1]:
+        raise RuntimeError("Exudyn's output times differ from the scene's")
+    return t, peer["tip"][:, 2], uz, wall_peer, wall
+
+
+@check(quick=True)
+def exudyn_dynamic_peer():
+    """Small-amplitude free vibration against Exudyn's generalized-alpha (optional extra): released from a
+    static state, rho_inf = 1 and 0.9, one period at T/50 (the release start: the load is off in a_0)."""
+    if not peer_exudyn.available():
+        raise SkipCheck("Exudyn is not installed (optional extra: pip install exudyn; no wheel for every Python)")
+    out = []
+    for rho in (1.0, 0.9):
+        t, peer, uz, wall_peer, wall = exudyn_dynamic_histories(rho, 50)
+        err = float(np.abs(peer - uz).max() / np.abs(uz).max())
+        out.append(Check(f"strip free vibration, w/L = 1e-5, rho_inf = {rho:g}, T/50, 1 period (8 el.)",
+                         "max |u_z Exudyn - u_z direct| / max |u_z|", err, 0.0,
+                         "Exudyn ObjectANCFThinPlate, generalized-alpha (Arnold-Bruls), same mesh, release and steps",
+                         1e-8, backend="exudyn", absolute=True, wall=wall_peer, extra={"direct_wall": wall}))
+    return out
+
+
 def load_case1():
     return load_scene(case1.SCENE)
 

@@ -253,11 +253,18 @@ def local_error(backend, p, h, a_new, a_old):
     return h**2 * abs(p.beta - 1.0 / 6.0) * _q_norm(backend, a_new - a_old)
 
 
+#: the time at which the initial acceleration takes its loads: just after t = 0 (a "release" history is 0
+#: there, every other history its value at 0), so that a load released at t = 0 is off in a_0
+T0_PLUS = math.nextafter(0.0, 1.0)
+
+
 def initial_state(backend, u0):
     """(u, v, a) at t = 0: sensor voltages consistent with the initial shape (K_pp dphi = -R_p),
-    at rest (v = 0), and the consistent acceleration M a = -R(u; 0) on the rows with inertia."""
+    at rest (v = 0), and the consistent acceleration M a = -R(u; 0+) on the rows with inertia, with the
+    loads just after t = 0 (with those at t = 0 a released static state would start with a = 0, an O(1)
+    error in a_0 and an O(h) one in the history at rho_inf < 1)."""
     u = backend.consistent_voltages(u0.copy())
-    a = backend.mass_solve(-backend.residual(u, 0.0))
+    a = backend.mass_solve(-backend.residual(u, T0_PLUS))
     return u, np.zeros_like(u), a
 
 

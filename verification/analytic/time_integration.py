@@ -36,10 +36,10 @@ def spectral_radius(rho_inf, Omega, zeta=0.0):
 
 
 def free_decay(rho_inf, Omega, steps, zeta=0.0):
-    """q_n / q_0 for n = 0..steps from rest (v_0 = 0) with the consistent start a_0 = -omega^2 q_0 (0 here:
-    released from a static state, the load still acting at t = 0, so a_0 = 0)."""
+    """q_n / q_0 for n = 0..steps from rest (v_0 = 0) with the consistent start a_0 = -omega^2 q_0 (released
+    from a static state, the load is off just after t = 0: h^2 a_0 = -Omega^2 q_0)."""
     A = amplification(rho_inf, Omega, zeta)
-    x = np.array([1.0, 0.0, 0.0])
+    x = np.array([1.0, 0.0, -Omega**2])
     out = [1.0]
     for _ in range(steps):
         x = A @ x
@@ -50,3 +50,22 @@ def free_decay(rho_inf, Omega, steps, zeta=0.0):
 def rayleigh_zeta(alpha, beta, omega):
     """zeta = alpha / (2 omega) + beta omega / 2 of the mode at omega, for C = alpha M + beta K."""
     return alpha / (2.0 * omega) + beta * omega / 2.0
+
+
+def modal_energies(M, K, q0, rho_inf, h, steps):
+    """Total energy E_n / E_0, n = 0..steps, of the linear system M q'' + K q = 0 under the scheme, released
+    from q0 at rest with a_0 = -M^-1 K q0: each mode (K phi = omega^2 M phi, phi.M phi = 1) follows
+    ``amplification`` at its own Omega = omega h, and E = sum_i ((h v_i)^2 + Omega_i^2 q_i^2) / (2 h^2)."""
+    import scipy.linalg
+
+    w2, phi = scipy.linalg.eigh(K, M)
+    Omega = np.sqrt(np.maximum(w2, 0.0)) * h
+    x = np.zeros((len(w2), 3))
+    x[:, 0] = phi.T @ (M @ q0)
+    x[:, 2] = -(Omega**2) * x[:, 0]
+    maps = [amplification(rho_inf, Om) for Om in Omega]
+    out = []
+    for _ in range(steps + 1):
+        out.append(float(np.sum(x[:, 1] ** 2 + Omega**2 * x[:, 0] ** 2)))
+        x = np.array([A @ xi for A, xi in zip(maps, x, strict=True)])
+    return np.array(out) / out[0]

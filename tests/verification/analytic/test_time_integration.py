@@ -46,23 +46,24 @@ def tip_history(scene, backend):
             np.array([h["points"][0]["displacement"][2] for h in result["history"]]), result)
 
 
-#: rho_inf -> (measured max |q_n / q_0 - scheme| over 10 steps of 100 periods, measured |decay - rho_inf| at 10^4 periods)
-DECAY = {0.5: (1.8e-6, 7e-8), 0.8: (1.6e-5, 4e-8)}
+#: rho_inf -> measured max |q_n / q_0 - scheme| over 10 steps of 100 and of 10^4 periods
+DECAY = {0.5: (1.8e-6, 1.5e-8), 0.8: (1.6e-5, 1.3e-8)}
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("rho", sorted(DECAY))
 def test_high_frequency_decay_per_step_is_the_schemes(rho, backend):
-    """Steps of 100 periods (Omega = 628): the tip's q_n / q_0 against the scheme's map of the first mode (the
-    higher modes and the FE frequency make the measured difference); steps of 10^4 periods: the per-step
-    decay |q_10 / q_0|^(1/10) is rho_inf.  Both back ends measure the same."""
-    seq_err, decay_err = DECAY[rho]
-    _, uz, _ = tip_history(strip(end_time=10 * 100 * PERIOD, time_step=100 * PERIOD, rho_inf=rho), backend)
-    predicted = ti.free_decay(rho, 2 * math.pi * 100, 10)
-    assert len(uz) == 11 and np.abs(uz / uz[0] - predicted).max() <= 10 * seq_err
-    _, uz, _ = tip_history(strip(end_time=10 * 1e4 * PERIOD, time_step=1e4 * PERIOD, rho_inf=rho), backend)
-    assert np.all(np.sign(uz[1:]) == -np.sign(uz[:-1]))  # the high-frequency root is -rho_inf
-    assert abs(abs(uz[10] / uz[0]) ** 0.1 - rho) <= 10 * decay_err
+    """Steps of 100 and 10^4 periods (Omega = 628, 62832): the tip's q_n / q_0 against the scheme's map of the
+    first mode from the consistent start a_0 = -omega^2 q_0 (the load is off just after t = 0; the higher
+    modes and the FE frequency make the measured difference).  At 10^4 periods the map's three roots are
+    -rho_inf within 1e-3 (measured 9.9e-4: they split as Omega^(-2/3)), so the tip decays as
+    n^2 rho_inf^n (the start excites the whole Jordan block).  Both back ends measure the same."""
+    for periods, err in zip((100, 1e4), DECAY[rho], strict=True):
+        _, uz, _ = tip_history(strip(end_time=10 * periods * PERIOD, time_step=periods * PERIOD, rho_inf=rho), backend)
+        predicted = ti.free_decay(rho, 2 * math.pi * periods, 10)
+        assert len(uz) == 11 and np.abs(uz / uz[0] - predicted).max() <= 10 * err
+    roots = np.linalg.eigvals(ti.amplification(rho, 2 * math.pi * 1e4))
+    assert np.abs(roots + rho).max() <= 2e-3
 
 
 def test_the_scheme_reference_tends_to_rho_inf():

@@ -4,10 +4,15 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from formulation.physics.histories import parse_history
 from formulation.physics.scene import SceneError, parse_scene
+from verification.analytic.time_integration import modal_energies
+from verification.direct.dynamic import DirectDynamics, solve_dynamic
+from verification.direct.model import System, build_model
 from verification.direct.run import run_direct
+from verification.direct.static import solve_static
 
 L, WIDTH, H, E, RHO = 0.5, 0.05, 1e-3, 200e9, 7800.0
 EI, RHO_A = E * WIDTH * H**3 / 12, RHO * WIDTH * H
@@ -48,12 +53,22 @@ def test_free_vibration_conserves_energy_at_small_amplitude():
     assert np.abs(energy - energy[0]).max() <= 1e-6 * energy[0]
 
 
-def test_dissipative_integrator_never_gains_energy():
-    """rho_inf = 0.5: the energy never exceeds its initial value and has fallen at the end.  (T + U is
-    not monotone step by step in generalized alpha: it wiggles by ~1e-9 relative while decaying.)"""
-    t, uz, energy, _ = run(strip(nx=4, end_time=3 * PERIOD, time_step=PERIOD / 20, rho_inf=0.5))
-    assert energy[1:].max() <= energy[0] * (1 + 1e-12)
-    assert energy[-1] < 0.99 * energy[0]
+def test_dissipative_integrator_energy_follows_the_modal_scheme():
+    """rho_inf = 0.5, T/20: the total energy E_n / E_0 against the scheme applied mode by mode to the linear
+    strip (verification.analytic.time_integration.modal_energies: M and K at the reference, released from
+    K^-1 F with a_0 = -M^-1 K q_0).  The higher modes make it rise by 0.9% in the first step (the
+    algorithmic energy of generalized-alpha, not T + U, is the one that decays); it has fallen by 5% after
+    3 periods.  Measured difference 3.8e-6 (the strip's nonlinearity at w/L = 1e-4 and the mass's)."""
+    scene = strip(nx=4, end_time=3 * PERIOD, time_step=PERIOD / 20, rho_inf=0.5)
+    t, uz, energy, _ = run(scene)
+    model = build_model(scene)
+    system = System(model, reduced=True)
+    dyn = DirectDynamics(scene, model, system)
+    K = system.residual(system.initial(), 1.0)[1].toarray()
+    q0 = np.linalg.solve(K, dyn.force_values(0.0))
+    expected = modal_energies(dyn.M.toarray(), K, q0, 0.5, PERIOD / 20, len(t) - 1)
+    assert np.abs(energy / energy[0] - expected).max() <= 4e-5
+    assert energy[-1] < 0.96 * energy[0] and energy.max() > 1.008 * energy[0]
 
 
 def test_first_bending_frequency_against_euler_bernoulli():
@@ -144,3 +159,29 @@ def test_dynamic_outputs_round_trip(tmp_path):
     last = saved["history"][-1]
     assert t_last == pytest.approx(last["t"])
     assert pdata["displacement"][corner] == pytest.approx(last["points"][0]["displacement"], rel=1e-12, abs=1e-18)
+
+
+def first_mode_error(k, rho_inf=0.9):
+    """max_n |x1_n - x1_0 cos(omega1 t_n)| / |x1_0| over one period at T/k: x1 = phi1.M (q - q_ref), the first mode
+    of M and K at the reference (the strip at w/L = 1e-4 is linear to ~1e-8)."""
+    scene = strip(nx=4, end_time=PERIOD, time_step=PERIOD / k, rho_inf=rho_inf)
+    model = build_model(scene)
+    static = solve_static(scene, model, progress=False)
+    system = static.system
+    M = DirectDynamics(scene, model, system).M.toarray()
+    u_ref = system.initial()
+    w2, phi = scipy.linalg.eigh(system.residual(u_ref, 1.0)[1].toarray(), M)
+    res = solve_dynamic(scene, model, progress=False, initial_state=static.u)
+    x = np.array([phi[:, 0] @ (M @ (rec["u"] - u_ref)) for rec in res.records])
+    t = np.array([rec["t"] for rec in res.records])
+    return np.abs(x - x[0] * np.cos(math.sqrt(w2[0]) * t)).max() / abs(x[0])
+
+
+def test_release_start_is_second_order():
+    """Released from a static state at rho_inf = 0.9: the first mode against its exact cosine at T/50, T/100,
+    T/200 converges with order 2 (measured 6.40e-3, 1.60e-3, 4.01e-4: orders 1.998, 2.000, the one-mode
+    scheme's own errors).  With the initial acceleration taken under the load still acting (a_0 = 0) the
+    errors were 9.66e-3, 3.24e-3, 1.22e-3: orders 1.58, 1.41, falling towards 1."""
+    errs = [first_mode_error(k) for k in (50, 100, 200)]
+    orders = [math.log2(a / b) for a, b in zip(errs[:-1], errs[1:], strict=True)]
+    assert all(abs(p - 2.0) <= 0.03 for p in orders), orders

@@ -264,7 +264,8 @@ def dynamic_result_dict(scene, backend, model, nf, history, res, timing, extra=N
     a = scene.analysis
     solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
               "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
-              "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
+              "integrator": {"method": a.integrator, "rho_inf": a.rho_inf if a.integrator == "generalized-alpha" else None,
+                             "time_step": a.time_step, "adaptive": a.adaptive}}
     ext = {**_model_entries(model, nf), "history": history, **(extra or {})}
     return result_dict(scene, backend, model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, ext)
 

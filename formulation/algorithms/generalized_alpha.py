@@ -19,6 +19,19 @@ regrowth, or adaptive steps from the local error estimate e = h^2 (beta - 1/6) (
 (Zienkiewicz-Xie).  Steps end on the output times.  The work of the forces is summed as the scheme
 applies them.
 
+The energy scheme (``integrator = "energy"``) is the same loop at rho_inf = 1 (alpha_m = alpha_f = 1/2,
+beta = 1/4, gamma = 1/2: the midpoint rule, q_{n+1} - q_n = h (v_n + v_{n+1}) / 2) with the internal force
+at the midpoint replaced by Gonzalez's discrete gradient in the metric of M,
+
+    f_DG = f(q_{n+1/2}) + [U(q_{n+1}) - U(q_n) - f(q_{n+1/2}).dq] / (dq.M dq) M dq,   dq = q_{n+1} - q_n,
+
+(U the internal enthalpy, strain plus piezo, each back end's own; f = dU/du over all unknowns, the sensor
+voltages included).  Then f_DG.dq = U(q_{n+1}) - U(q_n) exactly, and the step's balance is
+T_{n+1} - T_n + U_{n+1} - U_n = F(t_{n+1/2}).dq - h v_{n+1/2}.C v_{n+1/2}: with no damping and no external
+power the total energy is constant to the Newton tolerance, at any amplitude and step; the correction is
+O(|dq|^2) f, so the scheme stays second order.  Newton keeps the midpoint's effective tangent (the
+correction's derivative is left out: modified Newton converges to the same state).
+
 The loop works on this rank's part of the unknowns as NumPy arrays; a back end supplies the rest
 through an adapter with the members of :class:`DynamicBackEnd`.
 """
@@ -39,6 +52,10 @@ from formulation.algorithms.newton import StopTest, roundoff_floor
 #: modified Newton: the effective tangent's factorization is reused across iterations and steps and
 #: refreshed when a step needs more than this many iterations, when the step size changes, or after a failure
 REFACTOR_AFTER = 8
+#: a kept factorization's update is taken only while it contracts, |du.R| <= CONTRACTION times the previous
+#: iteration's; otherwise it is dropped and the tangent refreshed at the same iterate (at large rotations a
+#: kept factorization can diverge within a few iterations: measured on the released strip at P L^2/EI = 0.5)
+CONTRACTION = 0.5
 
 
 class DynamicError(RuntimeError):
@@ -81,6 +98,29 @@ def alpha_parameters(rho_inf):
     return AlphaParameters(am, af, 0.5 - am + af, 0.25 * (1.0 - am + af) ** 2)
 
 
+def scheme_parameters(settings):
+    """The Chung-Hulbert parameters of the run: the scene's rho_inf, or rho_inf = 1 (the midpoint rule) for the
+    energy scheme."""
+    return alpha_parameters(1.0 if energy_scheme(settings) else settings.rho_inf)
+
+
+def energy_scheme(settings):
+    return getattr(settings, "integrator", "generalized-alpha") == "energy"
+
+
+def discrete_gradient_correction(backend, u_old, u_new, grad_mid, t):
+    """Gonzalez's term [U(q_{n+1}) - U(q_n) - f_mid.dq] / (dq.M dq) M dq (0 when dq.M dq = 0, e.g. the predictor).
+
+    ``grad_mid`` = f(q_{n+1/2}) over all unknowns; U = backend.internal_energy (the loads at t)."""
+    dq = u_new - u_old
+    Mdq = backend.mass_times(dq)
+    norm2 = _dot(backend, dq, Mdq)
+    if not norm2 > 0.0:
+        return 0.0
+    jump = backend.internal_energy(u_new, t) - backend.internal_energy(u_old, t)
+    return ((jump - _dot(backend, grad_mid, dq)) / norm2) * Mdq
+
+
 def newmark(p, h, u_new, u_old, v_old, a_old, rates):
     """a_{n+1}, v_{n+1} from q_{n+1} (Newmark relations); ``rates`` False where there are none (voltages)."""
     # a_{n+1} = (q_{n+1} - q_n - h v_n) / (beta h^2) - (1 / (2 beta) - 1) a_n
@@ -104,6 +144,7 @@ class DynamicBackEnd(Protocol):
     def abs_tangent_times(self, x) -> np.ndarray: ...  # |K_eff| x (the round-off floor)
     def mass_times(self, x) -> np.ndarray: ...
     def damping_times(self, x) -> np.ndarray: ...
+    def internal_energy(self, u, t) -> float: ...  # U(u; t): strain + piezo enthalpy, no external work (energy scheme)
     def consistent_voltages(self, u) -> np.ndarray: ...  # u with K_pp dphi = -R_p at t = 0 solved
     def mass_solve(self, rhs) -> np.ndarray: ...  # a: M a = rhs on the rows with inertia, 0 elsewhere
     def force_values(self, t) -> np.ndarray: ...  # F(t), zero on the voltages
@@ -180,6 +221,7 @@ class ModifiedNewton:
     def __init__(self, backend, p, settings, timing):
         self.backend, self.p, self.timing = backend, p, timing
         self.max_iterations = settings.max_iterations
+        self.energy = energy_scheme(settings)
         self.stop = StopTest(settings.tolerance)
         self.factored_h = None  # the step size of the kept factorization; None: none kept
 
@@ -190,8 +232,11 @@ class ModifiedNewton:
         a_new, v_new = newmark(p, h, u_new, u, v, a, be.q_mask)
         # residual at q_{n+1-af} = (1 - af) q_{n+1} + af q_n, loads at t_{n+1-af} = t_n + (1 - af) h
         u_a = (1.0 - p.alpha_f) * u_new + p.alpha_f * u
+        t_a = t + (1.0 - p.alpha_f) * h
         with _timed(self.timing, "assembly"):
-            R = be.residual(u_a, t + (1.0 - p.alpha_f) * h, p.tangent(h) if tangent else None)
+            R = be.residual(u_a, t_a, p.tangent(h) if tangent else None)
+            if self.energy:  # f(q_{n+1/2}) -> f_DG: the residual's internal part is R + F(t_a)
+                R = R + discrete_gradient_correction(be, u, u_new, R + be.force_values(t_a), t_a)
         # R += M a_{n+1-am},  a_{n+1-am} = (1 - am) a_{n+1} + am a_n
         R = R + be.mass_times((1.0 - p.alpha_m) * a_new + p.alpha_m * a)
         if be.damped:  # R += C v_{n+1-af},  v_{n+1-af} = (1 - af) v_{n+1} + af v_n
@@ -220,7 +265,7 @@ class ModifiedNewton:
         # strains after a concentrated load and doubles the Newton iterations)
         u_new = state[0].copy()
         self.stop.start()
-        rnorm, its = float("nan"), 0
+        rnorm, its, previous = float("nan"), 0, None
         for its in range(1, self.max_iterations + 1):  # noqa: B007  (its is reported after the loop)
             if self.factored_h is not None and its > REFACTOR_AFTER:
                 self.factored_h = None  # modified Newton is slow here: refresh the tangent
@@ -233,6 +278,10 @@ class ModifiedNewton:
             if du is None:
                 break
             energy = abs(_dot(be, du, R))
+            if not fresh and previous is not None and not energy <= CONTRACTION * previous:
+                self.factored_h = None  # the kept factorization does not contract here: refresh it, same iterate
+                continue
+            previous = energy
             rmax = be.max(float(np.abs(R).max(initial=0.0)))
             floor = functools.partial(roundoff_floor, be.abs_tangent_times, u_new, be.q_mask, be.max)
             u_new = u_new + du
@@ -281,7 +330,7 @@ def integrate(backend, settings, run, u0, log=None):
     error_tolerance, max_iterations, tolerance.  Raises DynamicError (with ``run``) when a step fails
     at the smallest step size or an initial solve fails.
     """
-    p = alpha_parameters(settings.rho_inf)
+    p = scheme_parameters(settings)
     try:
         u, v, a = initial_state(backend, u0)
     except FloatingPointError as exc:

@@ -116,6 +116,9 @@ class FenicsxDynamics:
                 self.K.axpy(tangent.c, self.C, structure=SUBSET)
         return self.R.getArray().copy()
 
+    def internal_energy(self, u, t):
+        return self.dyn.internal_energy(self._vec(u, self.x), t)
+
     def factor(self):
         """K_eff becomes the KSP's operator; PETSc factors it on the next solve (a failure shows there)."""
         self.lin.set_operator(self.K)

@@ -90,6 +90,11 @@ class DynamicProblem:
         self.set_loads(t)
         return self.problem.residual(u, 1.0, out)
 
+    def internal_energy(self, u, t):
+        """U(u; t) = int [psi + w_el] dA with the actuators at t (the energy scheme's discrete gradient)."""
+        self.set_loads(t)
+        return self.problem.internal_energy(u, 1.0)
+
     def tangent(self, u, t, out=None):
         self.set_loads(t)
         return self.problem.tangent(u, 1.0, out)
@@ -118,14 +123,14 @@ class DynamicProblem:
         Mv = self.M.createVecLeft()
         self.M.mult(v, Mv)
         kinetic = 0.5 * v.dot(Mv)
-        total = p.energy(u, 1.0) + p.f.dot(u)  # int [psi + w_el] dA (no point loads)
+        total = p.internal_energy(u, 1.0)  # int [psi + w_el] dA (no point loads)
         saved = {}
         for name in ("n_act", "m_act", "w_act", "cs", "ks"):
             func = getattr(p.data, name)
             saved[name] = func.x.array.copy()
             func.x.array[:] = 0.0
         try:
-            strain = p.energy(u, 1.0) + p.f.dot(u)
+            strain = p.internal_energy(u, 1.0)
         finally:
             for name, arr in saved.items():
                 getattr(p.data, name).x.array[:] = arr

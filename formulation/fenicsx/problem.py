@@ -226,11 +226,14 @@ class PlateProblem:
 
     def energy(self, u, lam):
         """Pi(u, lam), the total potential (its form is compiled on first use)."""
+        return self.internal_energy(u, lam) - lam * self.f.dot(u)
+
+    def internal_energy(self, u, lam):
+        """int [psi + w_el] dA at (u, lam): the potential without the point loads' work, summed over the ranks."""
         if self._Pi_form is None:
             self._Pi_form = self._compile(self.Pi, "energy")
         self.set_state(u, lam)
-        internal = self.comm.allreduce(fem.assemble_scalar(self._Pi_form), op=MPI.SUM)
-        return internal - lam * self.f.dot(u)
+        return self.comm.allreduce(fem.assemble_scalar(self._Pi_form), op=MPI.SUM)
 
     # ------------------------------------------------------------------ post-processing
     def gather(self, vec):

@@ -93,6 +93,7 @@ class Analysis:
     end_time: float = 0.0
     time_step: float = 0.0
     rho_inf: float = 1.0  # generalized-alpha spectral radius at infinite frequency (1 = no dissipation)
+    integrator: str = "generalized-alpha"  # or "energy": the midpoint rule with a discrete gradient (energy-conserving)
     output_interval: float = 0.0  # 0: every step
     adaptive: bool = False
     error_tolerance: float = 1e-3  # adaptive: local error estimate relative to the step's displacement
@@ -526,7 +527,8 @@ def _check_supported_and_loaded(supports, point_loads, patches):
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
-                "initial", "rayleigh_alpha", "rayleigh_beta")
+                "initial", "rayleigh_alpha", "rayleigh_beta", "integrator")
+INTEGRATORS = ("generalized-alpha", "energy")
 
 
 def _dynamic_settings(an):
@@ -547,7 +549,10 @@ def _dynamic_settings(an):
         "initial": _choice(an, "initial", "analysis", ("rest", "static"), "rest"),
         "rayleigh_alpha": _number(an, "rayleigh_alpha", "analysis", default=0.0),
         "rayleigh_beta": _number(an, "rayleigh_beta", "analysis", default=0.0),
+        "integrator": _choice(an, "integrator", "analysis", INTEGRATORS, "generalized-alpha"),
     }
+    if out["integrator"] == "energy" and "rho_inf" in an:
+        raise SceneError('analysis.rho_inf: only for integrator = "generalized-alpha" (the energy scheme has no numerical dissipation)')
     adaptive = an.get("adaptive", False)
     if not isinstance(adaptive, bool):
         raise SceneError(f"analysis.adaptive: must be true or false, got {short_repr(adaptive)}")

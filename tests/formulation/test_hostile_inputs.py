@@ -125,6 +125,10 @@ SCENES = [
     ("harmonic-frequency-inf", scene(analysis=dynamic(), histories={"h": {"kind": "harmonic", "frequency": float("inf")}}),
      r"histories\.h\.frequency: must be finite"),
     ("time-steps-1e12", scene(analysis=dynamic(time_step=1e-15)), r"analysis\.time_step: end_time / time_step"),
+    ("integrator-unknown", scene(analysis=dynamic(integrator="newmark")), r"analysis\.integrator: must be one of"),
+    ("integrator-list", scene(analysis=dynamic(integrator=["energy"])), r"analysis\.integrator: must be one of"),
+    ("integrator-energy-rho", scene(analysis=dynamic(integrator="energy", rho_inf=0.9)), r"analysis\.rho_inf: only for integrator"),
+    ("integrator-static", scene(analysis={"integrator": "energy"}), r"analysis\.integrator: only for kind"),
     # ---- sizes the machine cannot hold
     ("nx-1e7", scene(mesh={"nx": 10_000_000, "ny": 1}), r"mesh\.nx, mesh\.ny: 1e\+07 elements need about"),
     ("nx-ny-1e5", scene(mesh={"nx": 100_000, "ny": 100_000}), r"mesh\.nx, mesh\.ny: 1e\+10 elements"),

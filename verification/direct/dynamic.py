@@ -96,6 +96,11 @@ class DirectDynamics:
             self.K = tangent.k * K + tangent.m * self.M + (tangent.c * self.C if self.C is not None else 0.0)
         return R
 
+    def internal_energy(self, u, t):
+        """U(u; t): strain and piezo enthalpy of the elements, the actuators at t (no work of the forces)."""
+        qe, phie = self.system.element_state(u)
+        return float(element_kernels(self.system.model, qe, phie, 1.0, tangent=False, act=self.loads.actuators(t))[0].sum())
+
     def factor(self):
         try:
             self.lu = spla.splu(sp.csc_matrix(self.K))

@@ -94,7 +94,8 @@ def test_load_stepping_cuts_back_the_same_way_in_both_back_ends():
 
 def test_time_loop_cuts_back_the_same_way_in_both_back_ends():
     """The nu = 0 strip (2 elements) under a large step force (P L^2 / EI = 0.6), 100 steps a period, rho_inf = 0.8:
-    Newton fails on 20 trial steps (halved, then regrown); both back ends take the same 70 steps with the same
+    Newton fails on 1 trial step (halved, then regrown; 20 before kept factorizations had to contract, see
+    generalized_alpha.CONTRACTION); both back ends take the same 51 steps with the same
     Newton iterations each, and the same history: displacements within 1e-10 of the largest displacement,
     energies and work within 1e-10 of the largest energy (measured 1e-11)."""
     scene = strip(nx=2, force=-2.0, end_time=0.5 * PERIOD, time_step=PERIOD / 100, rho_inf=0.8, tolerance=1e-12)
@@ -102,7 +103,7 @@ def test_time_loop_cuts_back_the_same_way_in_both_back_ends():
     rf, okf = run_fenicsx(scene, progress=False)
     assert okd and okf
     sd, sf = rd["solver"], rf["solver"]
-    assert (sd["time_steps"], sd["rejected_steps"]) == (sf["time_steps"], sf["rejected_steps"]) == (70, 20)
+    assert (sd["time_steps"], sd["rejected_steps"]) == (sf["time_steps"], sf["rejected_steps"]) == (51, 1)
     assert sf["newton_iterations"] == sd["newton_iterations"]
     cols, d = history_table(rd)
     cols_f, f = history_table(rf)

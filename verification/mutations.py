@@ -58,6 +58,7 @@ FAST_TESTS = (
     "tests/formulation/fenicsx/test_fenicsx.py::test_residual_tangent_energy_match_direct_at_random_state",
     "tests/verification/test_verification.py",
     "tests/verification/direct/test_dynamics.py",
+    "tests/formulation/algorithms/test_energy_scheme.py",
 )
 
 

@@ -170,24 +170,31 @@ def dynamic_time_steps(quick=False):
     return rows
 
 
-def large_amplitude_free_vibration(alpha=0.5, periods=5):
-    """A strip released from a large static deflection (P L^2/EI = alpha, w/L ~ 0.16): energy drift per rho_inf."""
+LARGE_AMPLITUDE_SCHEMES = (("generalized-alpha", 1.0), ("generalized-alpha", 0.9), ("energy", None))
+
+
+def large_amplitude_free_vibration(alpha=0.5, periods=5, schemes=LARGE_AMPLITUDE_SCHEMES, backends=("direct",)):
+    """A strip released from a large static deflection (P L^2/EI = alpha, w/L ~ 0.16): energy drift, cut-backs,
+    Newton iterations and wall time per integrator (generalized-alpha per rho_inf, the energy scheme)."""
     rows = []
     base, period = first_frequency_scene(end_periods=periods)
     raw = base.raw
     L, W = raw["plate"]["length"], raw["plate"]["width"]
     P = alpha * 200e9 * W * 1e-3**3 / 12 / L**2
-    for rho in (1.0, 0.9):
+    for integrator, rho in schemes:
+        scheme = {"rho_inf": rho} if integrator == "generalized-alpha" else {"integrator": integrator}
         data = {**raw, "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, -P / 2], "history": "release"},
                                            {"at": [L, W], "force": [0, 0, -P / 2], "history": "release"}]},
-                "analysis": {**raw["analysis"], "rho_inf": rho, "load_steps": 10}}
-        t0 = time.perf_counter()
-        result, ok = run_direct(parse_scene(data), progress=False)
-        energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
-        rows.append(dict(group="large amplitude", case=f"free vibration from P L^2/EI = {alpha:g} (w/L = "
-                         f"{abs(result['history'][0]['points'][0]['displacement'][2]) / L:.2f}), rho_inf = {rho:g}, {periods} periods",
-                         backend="direct", converged=ok, steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
-                         newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
-                         error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=time.perf_counter() - t0,
-                         message=result["solver"]["message"]))
+                "analysis": {**raw["analysis"], **scheme, "load_steps": 10}}
+        name = f"rho_inf = {rho:g}" if integrator == "generalized-alpha" else "energy scheme"
+        for backend in backends:
+            t0 = time.perf_counter()
+            result, ok = (run_direct if backend == "direct" else run_fenicsx)(parse_scene(data), progress=False)
+            energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
+            rows.append(dict(group="large amplitude", case=f"free vibration from P L^2/EI = {alpha:g} (w/L = "
+                             f"{abs(result['history'][0]['points'][0]['displacement'][2]) / L:.2f}), {name}, {periods} periods",
+                             backend=backend, converged=ok, steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
+                             newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
+                             error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=time.perf_counter() - t0,
+                             message=result["solver"]["message"]))
     return rows

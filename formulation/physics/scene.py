@@ -440,6 +440,7 @@ def parse_scene(data, path=""):
     analysis = _analysis(data.get("analysis", {}))
     _check_histories(analysis, patches, loads, histories, materials, base)
     _check_prescribed(analysis, supports["fix"])
+    _check_energy_scheme(analysis, loads)
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
     _check_supported_and_loaded(supports, loads, patches)
@@ -723,6 +724,15 @@ def _dynamic_settings(an):
         raise SceneError(f"analysis.min_time_step: allows end_time / min_time_step = "
                          f"{out['end_time'] / out['min_time_step']:.3g} steps, more than {100 * MAX_TIME_STEPS}")
     return out
+
+
+def _check_energy_scheme(analysis, loads):
+    """The energy scheme's discrete gradient is that of a potential: no follower (non-conservative) pressure."""
+    if analysis.integrator != "energy":
+        return
+    for i, p in enumerate(loads["pressure"]):
+        if p.follower:
+            raise SceneError(f'analysis.integrator: "energy" needs conservative loads; loads.pressure[{i}] is a follower pressure')
 
 
 def _check_histories(analysis, patches, loads, histories, materials, base):

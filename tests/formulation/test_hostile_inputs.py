@@ -129,6 +129,9 @@ SCENES = [
     ("integrator-list", scene(analysis=dynamic(integrator=["energy"])), r"analysis\.integrator: must be one of"),
     ("integrator-energy-rho", scene(analysis=dynamic(integrator="energy", rho_inf=0.9)), r"analysis\.rho_inf: only for integrator"),
     ("integrator-static", scene(analysis={"integrator": "energy"}), r"analysis\.integrator: only for kind"),
+    ("integrator-energy-follower", scene(analysis=dynamic(integrator="energy"),
+                                         loads={"pressure": [{"value": 100.0, "follower": True}]}),
+     r"analysis\.integrator: \"energy\" needs conservative loads; loads\.pressure\[0\]"),
     # ---- sizes the machine cannot hold
     ("nx-1e7", scene(mesh={"nx": 10_000_000, "ny": 1}), r"mesh\.nx, mesh\.ny: 1e\+07 elements need about"),
     ("nx-ny-1e5", scene(mesh={"nx": 100_000, "ny": 100_000}), r"mesh\.nx, mesh\.ny: 1e\+10 elements"),

@@ -144,6 +144,7 @@ class Analysis:
     end_time: float = 0.0
     time_step: float = 0.0
     rho_inf: float = 1.0  # generalized-alpha spectral radius at infinite frequency (1 = no dissipation)
+    integrator: str = "generalized-alpha"  # or "energy": the midpoint rule with a discrete gradient (energy-conserving)
     output_interval: float = 0.0  # 0: every step
     adaptive: bool = False
     error_tolerance: float = 1e-3  # adaptive: local error estimate relative to the step's displacement
@@ -443,6 +444,7 @@ def parse_scene(data, path=""):
     analysis = _analysis(data.get("analysis", {}))
     _check_histories(analysis, patches, loads, histories, materials, base)
     _check_prescribed(analysis, supports["fix"])
+    _check_energy_scheme(analysis, loads)
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
     _check_supported_and_loaded(supports, loads, patches, analysis)
@@ -733,7 +735,8 @@ def _eigen_settings(an):
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
-                "initial", "rayleigh_alpha", "rayleigh_beta")
+                "initial", "rayleigh_alpha", "rayleigh_beta", "integrator")
+INTEGRATORS = ("generalized-alpha", "energy")
 
 
 def _dynamic_settings(an):
@@ -754,7 +757,10 @@ def _dynamic_settings(an):
         "initial": _choice(an, "initial", "analysis", ("rest", "static"), "rest"),
         "rayleigh_alpha": _number(an, "rayleigh_alpha", "analysis", default=0.0),
         "rayleigh_beta": _number(an, "rayleigh_beta", "analysis", default=0.0),
+        "integrator": _choice(an, "integrator", "analysis", INTEGRATORS, "generalized-alpha"),
     }
+    if out["integrator"] == "energy" and "rho_inf" in an:
+        raise SceneError('analysis.rho_inf: only for integrator = "generalized-alpha" (the energy scheme has no numerical dissipation)')
     adaptive = an.get("adaptive", False)
     if not isinstance(adaptive, bool):
         raise SceneError(f"analysis.adaptive: must be true or false, got {short_repr(adaptive)}")
@@ -773,6 +779,15 @@ def _dynamic_settings(an):
         raise SceneError(f"analysis.min_time_step: allows end_time / min_time_step = "
                          f"{out['end_time'] / out['min_time_step']:.3g} steps, more than {100 * MAX_TIME_STEPS}")
     return out
+
+
+def _check_energy_scheme(analysis, loads):
+    """The energy scheme's discrete gradient is that of a potential: no follower (non-conservative) pressure."""
+    if analysis.integrator != "energy":
+        return
+    for i, p in enumerate(loads["pressure"]):
+        if p.follower:
+            raise SceneError(f'analysis.integrator: "energy" needs conservative loads; loads.pressure[{i}] is a follower pressure')
 
 
 def _check_histories(analysis, patches, loads, histories, materials, base):

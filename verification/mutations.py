@@ -52,6 +52,7 @@ FAST_TESTS = (
     "tests/verification/analytic/test_curvature_forms.py",
     "tests/verification/analytic/test_sensors.py",
     "tests/verification/analytic/test_supports.py",
+    "tests/verification/analytic/test_loads.py",
     "tests/verification/analytic/test_time_integration.py",
     "tests/verification/direct/test_kernels.py",
     "tests/verification/direct/test_direct_model.py",
@@ -91,7 +92,7 @@ def _support(name, part, bug, path, old, new):
 
 def _support_mutations():
     """Each support kind dropped on each edge, in each back end; and each kind's components."""
-    model, dofs = "verification/direct/model.py", "formulation/fenicsx/dofs.py"
+    model, dofs = "verification/direct/loads.py", "formulation/fenicsx/dofs.py"
     out = []
     for kind in ("clamped", "pinned"):
         for edge in EDGES:

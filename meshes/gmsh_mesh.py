@@ -47,7 +47,7 @@ def _axis_sources(scene, axis):
     out = [(0.0, "plate", "plate"), (extent, "plate.length" if axis == 0 else "plate.width", "plate")]
     # patch edges, pressure-region edges, line-load span ends (Scene.grid_lines), then the fixed nodes
     out += [(v, key, "patch") for key, a, v in scene.grid_lines() if a == axis]
-    out += [(at[axis], key, "point") for key, at in scene.grid_nodes()]
+    out += [(at[axis], key, "node") for key, at in scene.grid_nodes()]  # always nodes (no snap_points choice)
     if scene.mesh.snap_points:
         for k, ld in enumerate(scene.point_loads):
             out.append((ld.at[axis], f"loads.point[{k}].at", "point"))
@@ -78,7 +78,7 @@ def axis_division(scene, axis, refine=1):
     name = "xy"[axis]
     g = spec.grading[axis]
     h0 = spec.target_sizes(scene.length, scene.width)[axis]
-    rank = {"plate": 0, "patch": 1, "point": 2}
+    rank = {"plate": 0, "patch": 1, "point": 2, "node": 2}
     src = sorted(_axis_sources(scene, axis), key=lambda s: (s[0], rank[s[2]]))
     for v, key, _ in src:
         if not -_MERGE * extent <= v <= extent * (1 + _MERGE):

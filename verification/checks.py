@@ -15,6 +15,7 @@ import numpy as np
 
 from formulation.fenicsx import run_fenicsx
 from formulation.physics.scene import load_scene, parse_scene
+from verification.analytic import load_cases as lc
 from verification.analytic.references import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
 from verification.direct.model import build_model
 from verification.direct.post import strains_at
@@ -321,3 +322,37 @@ def backends_agree_full():
     for form in ("simplified", "linear"):
         cases.append((f"paper case 3a, {form} curvature", _scene_file("case3a", analysis={"curvature": form})))
     return agreement_checks(cases)
+
+
+# --------------------------------------------------------------------------- issue 12: distributed loads, supports
+#: the relative error of the quarter plates on 16 x 16 elements (measured 1.03e-3 simply supported, 1.96e-3
+#: clamped, both back ends: the discretisation error, order 2) with the tolerances at about twice it
+PLATE_TOLERANCE = {"simply": 2e-3, "clamped": 4e-3}
+
+
+@check(quick=True)
+def pressure_loads():
+    """Uniform pressure on square plates (quarter models), a cantilever under its own weight and an end line
+    force, against closed forms, in both back ends; the two back ends on a follower pressure at large deflection."""
+    out = []
+    for support in ("simply", "clamped"):
+        ref = lc.square_plate_reference(support)
+        for backend in ("direct", "fenicsx"):
+            res, wall = _run(lc.square_plate(support, 16, quarter=True), backend)
+            name = "simply supported" if support == "simply" else "clamped"
+            out.append(Check(f"square plate, uniform pressure, {name} (quarter, 16 x 16)", "centre w (m)",
+                             res["steps"][-1]["points"][0]["displacement"][2], ref,
+                             "Navier's series" if support == "simply" else "Timoshenko's superposition (0.00126532 q a^4 / D)",
+                             PLATE_TOLERANCE[support], backend=backend, wall=wall))
+    for backend in ("direct", "fenicsx"):
+        res, wall = _run(lc.weight_cantilever(8), backend)
+        out.append(Check("cantilever under its own weight (8 el.)", "tip w (m)", res["steps"][-1]["points"][0]["displacement"][2],
+                         lc.weight_cantilever_reference(), "q L^4 / (8 EI); (w / L)^2 = 2e-6 nonlinearity", 1e-5,
+                         backend=backend, wall=wall))
+        _, z, _ = elastica_tip(5.0)
+        res, wall = _run(lc.line_elastica(elastica_scene(5.0, 16)), backend)
+        out.append(Check("elastica strip, end line force, PL^2/EI = 5 (16 el.)", "tip deflection w/L",
+                         res["steps"][-1]["points"][0]["displacement"][2], z, "Euler elastica (Bisshopp-Drucker)", 4e-3,
+                         backend=backend, wall=wall))
+    return out + agreement_checks([(f"strip under a {kind} pressure, 4 x 2, w ~ 0.8 L", lc.pressure_strip(follower))
+                                   for kind, follower in (("dead", False), ("follower", True))])

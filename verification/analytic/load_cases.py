@@ -7,6 +7,7 @@
   superposition).  ``quarter = True`` models [0, a/2]^2 with symmetry planes at x = a/2, y = a/2.
 - ``weight_cantilever``: a nu = 0 strip clamped at x = 0 under its own weight, q = rho h b g per length:
   w_tip = q L^4 / (8 EI) (Euler-Bernoulli; w / L ~ 1e-4).
+- ``pressure_strip``: a clamped plate under a dead or follower pressure at large deflection.
 - ``line_elastica``: the elastica strip of verification.checks with its tip force as a line force
   P / b on the edge x = L instead of two point forces P / 2 at the corners.
 """
@@ -92,3 +93,16 @@ def line_elastica(scene):
     raw = dict(scene.raw, loads={"line": [{"edge": "x=L", "force": [0.0, 0.0, force / scene.width]}]},
                title=scene.title + " (line force)")
     return parse_scene(raw)
+
+
+def pressure_strip(follower, q=2000.0):
+    """A 1 m x 0.4 m plate (E = 2 GPa, h = 1 cm) clamped at x = 0 under a uniform dead or follower pressure of
+    2 kPa on 4 x 2 elements: the tip deflects by about 0.8 m (the back ends' agreement at large deflection)."""
+    return parse_scene({
+        "title": f"strip under a {'follower' if follower else 'dead'} pressure", "plate": {"length": 1.0, "width": 0.4},
+        "materials": {"s": {"youngs_modulus": 2e9, "poisson_ratio": 0.3}},
+        "laminate": {"base": {"material": "s", "thickness": 0.01}}, "mesh": {"nx": 4, "ny": 2},
+        "boundary": {"clamped": ["x=0"]}, "loads": {"pressure": [{"value": q, "follower": follower}]},
+        "analysis": {"load_steps": 4, "max_iterations": 40},
+        "outputs": {"points": [{"name": "tip", "at": [1.0, 0.2]}]},
+    })

@@ -22,6 +22,7 @@ from verification.direct.post import point_displacement
 from verification.direct.run import run_direct
 from verification.direct.static import SolveError, solve_static
 from verification.paper import SCENES, case1
+from verification.studies import pressure_plates
 
 
 def condition_estimate(K):
@@ -54,7 +55,8 @@ def tip_of(res, name_index=0):
 
 # --------------------------------------------------------------------------- work-precision
 def work_precision(meshes=(4, 8, 16, 32)):
-    """Mesh refinement of three cases with analytic or published references, direct back end."""
+    """Mesh refinement of cases with analytic or published references: the elastica and the roll-up (direct), the
+    elastica (FEniCSx), paper case 1 (direct), the pressure plates (both back ends, verification.studies.pressure_plates)."""
     rows = []
     x5, z5, _ = elastica_tip(5.0)
     for nx in meshes:
@@ -85,7 +87,7 @@ def work_precision(meshes=(4, 8, 16, 32)):
         rows.append(dict(case="paper case 1", backend="direct", mesh=f"{nx} x 1", form="exact", result=uz,
                          reference=case1.ABAQUS_TIP, reference_kind="published (ABAQUS)",
                          error=abs(uz - case1.ABAQUS_TIP) / abs(case1.ABAQUS_TIP), wall=wall, newton=its))
-    return rows
+    return rows + pressure_plates.rows(meshes)  # issue 12: the square plates under uniform pressure, both back ends
 
 
 def observed_orders(rows):

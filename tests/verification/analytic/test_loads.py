@@ -11,12 +11,19 @@
   central finite difference of the residual, in both back ends.
 """
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
 
 from formulation.physics.scene import parse_scene
 from tests.backends import BACKENDS, PlateProblem, point_uz, run, static_state
+from tests.cli_runner import run_cli
+from tests.toml_text import dumps
 from verification.analytic import load_cases as lc
 from verification.analytic.references import elastica_tip
 from verification.checks import elastica_scene
@@ -48,6 +55,10 @@ AGREEMENT = {
     "fix-prescribed": strip({}, {"clamped": ["x=0"], "fix": [
         {"edge": "x=L", "components": ["uz", "ux"], "displacement": [0.2, -0.05]},
         {"at": [0.5, 0.4], "components": ["uy"], "displacement": [0.01]}]}),
+    "gmsh-graded": strip({"pressure": [{"value": 1500.0, "x": [0.3, 0.7], "follower": True}, {"value": 500.0, "y": [0.2, 0.4]}],
+                          "line": [{"edge": "x=L", "force": [0.0, 0.0, 30.0], "span": [0.1, 0.3]}]},
+                         {"clamped": ["x=0"], "fix": [{"at": [0.6, 0.1], "components": ["uy"], "displacement": [0.01]}]},
+                         extra={"mesh": {"mesher": "gmsh", "size": 0.2, "grading": [0.5, 2.0]}}),
     "symmetry-follower": strip({"pressure": [{"value": 500.0, "follower": True}]},
                                {"fix": [{"edge": "x=0", "components": ["uz"]}], "symmetry": ["x=L", "y=W"]}),
 }
@@ -244,3 +255,54 @@ def test_follower_newton_iterations_match_between_back_ends():
     sc = AGREEMENT["follower-pressure"]
     its = {be: [s["newton_iterations"] for s in run(sc, be)["steps"]] for be in ("direct", "fenicsx")}
     assert its["direct"] == its["fenicsx"] and max(its["direct"]) <= 12
+
+
+def test_check_lists_every_load_and_support(tmp_path):
+    """``ancf-plate check``: one line per [[boundary.fix]], pressure, line load and the gravity, with the scene's
+    numbers (and the symmetry planes on the supports line)."""
+    data = dict(strip({"gravity": [0.0, 0.0, -9.81]}).raw, boundary={"clamped": ["x=0"], "symmetry": ["y=W"], "fix": [
+        {"edge": "x=L", "components": ["uz"], "displacement": [0.05]}, {"at": [0.5, 0.0], "components": ["uy"]}]},
+        loads={"gravity": [0.0, 0.0, -9.81], "pressure": [{"value": 500.0, "x": [0.5, 1.0], "follower": True}],
+               "line": [{"edge": "y=0", "span": [0.25, 0.75], "force": [0.0, 0.0, 10.0]}]})
+    path = tmp_path / "scene.toml"
+    path.write_text(dumps(data))
+    done = run_cli(["check", path])
+    assert done.code == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert "symmetry planes ['y=W']" in next(ln for ln in lines if "supports:" in ln)
+    fixes = [ln for ln in lines if "support fix" in ln]
+    assert len(fixes) == 2 and "['uz'] on edge x=L" in fixes[0] and "prescribed [0.05] m" in fixes[0]
+    assert "['uy'] on node at [0.5, 0.0]" in fixes[1]
+    assert [ln.split()[:3] for ln in lines if "pressure" in ln and "Pa" in ln] == [["pressure", "500", "Pa"]]
+    assert any("line load [0.0, 0.0, 10.0] N/m on edge y=0, span [0.25, 0.75]" in ln for ln in lines)
+    assert any("gravity [0.0, 0.0, -9.81] m/s^2" in ln for ln in lines)
+
+
+def _all_loads_scene():
+    """Every new load and support at once on an 8 x 4 mesh (the two ranks both hold loaded and supported cells)."""
+    return dict(strip({"gravity": [0.0, 0.0, -9.81]}).raw, mesh={"nx": 8, "ny": 4},
+                boundary={"clamped": ["x=0"], "symmetry": ["y=W"], "fix": [
+                    {"edge": "x=L", "components": ["uz"], "displacement": [0.1]}, {"at": [0.5, 0.0], "components": ["uy"]}]},
+                loads={"gravity": [0.0, 0.0, -9.81], "pressure": [{"value": 500.0, "x": [0.5, 1.0], "follower": True},
+                                                                   {"value": -300.0, "y": [0.0, 0.2]}],
+                       "line": [{"edge": "y=0", "span": [0.25, 0.75], "force": [0.0, 5.0, 10.0]}]})
+
+
+@fenicsx_only
+def test_two_ranks_give_the_serial_answer_with_every_new_load(tmp_path):
+    """``mpirun -n 2 ancf-plate run``: the output point and the Newton iterations of the serial run (to 1e-8;
+    measured 1e-15)."""
+    from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command  # here: that module skips itself without dolfinx
+
+    path = tmp_path / "scene.toml"
+    path.write_text(dumps(_all_loads_scene()))
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run(mpirun_command(2) + [sys.executable, "-m", "formulation.cli", "run", str(path), "--quiet", "--out",
+                                               str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    par = json.loads((tmp_path / "out" / "result.json").read_text())
+    ser = run(parse_scene(_all_loads_scene()), "fenicsx")
+    assert min(par["mpi"]["cells_per_rank"]) > 0
+    assert par["solver"]["newton_iterations"] == ser["solver"]["newton_iterations"]
+    a, b = (np.array(r["steps"][-1]["points"][0]["displacement"]) for r in (ser, par))
+    assert np.abs(a).max() > 0.05 and np.abs(b - a).max() <= 1e-8 * np.abs(a).max()

@@ -23,6 +23,8 @@ ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIR
 
 CASES = {
     "bimorph-open": "st.strip_scene(8, modes=4, patches=[st.bimorph_patch()])",
+    "patch-electrode-short": "st.strip_scene(8, modes=4, patches=[st.bimorph_patch(electrode='patch')], electrodes='short')",
+    "patch-electrode-open": "st.strip_scene(8, modes=4, patches=[st.bimorph_patch(electrode='patch')])",
     "tension-static": "st.strip_scene(8, modes=3, about='static', tip_force=50.0, load_steps=2)",
     "plate-buckling": "st.plate_scene(6, 'SS', kind='buckling', modes=2, voltage=100.0)",
 }

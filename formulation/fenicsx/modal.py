@@ -39,7 +39,7 @@ from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.dynamic_problem import DynamicProblem
 from formulation.fenicsx.output import write_time_series
-from formulation.fenicsx.static import FenicsxSolveError, default_linear_solver, mark_symmetric, solve_static
+from formulation.fenicsx.static import default_linear_solver, mark_symmetric, solve_static
 
 #: relative tolerance of the converged eigenpairs (SLEPc's residual norm, relative to the eigenvalue)
 TOLERANCE = 1e-12
@@ -201,7 +201,8 @@ def buckling(problem, scene, u, lam):
 
 
 def linearisation_state(problem, scene, progress, petsc_options):
-    """(u, lam, static result or None) the eigenproblem is linearised about; raises FenicsxSolveError."""
+    """(u, lam, static result or None) the eigenproblem is linearised about; a failed static solve raises
+    formulation.fenicsx.static.FenicsxSolveError."""
     if scene.analysis.about == "reference":
         return problem.initial(), 0.0, None
     settings = dataclasses.replace(scene.analysis, kind="static")
@@ -213,5 +214,3 @@ def write_modes(problem, path, fields):
     """modes.xdmf: one grid per mode ('time' = mode number), displacement per vertex, voltage per cell."""
     write_time_series(problem, path, [(float(k + 1), f) for k, f in enumerate(fields)])
 
-
-__all__ = ["FenicsxSolveError", "buckling", "linearisation_state", "modal", "write_modes"]

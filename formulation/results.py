@@ -274,7 +274,7 @@ def eigen_result_dict(scene, backend, model, nf, static, modes, eigen, timing, e
     static solve it is linearised about (None: about the reference), ``modes`` the entries of
     formulation.algorithms.eigen, ``eigen`` the eigensolver's description (method, requested, converged)."""
     a = scene.analysis
-    analysis = {"kind": a.kind, "about": a.about, **({"electrodes": a.electrodes} if a.kind == "modal" else {})}
+    analysis = {"kind": a.kind, "about": a.about, "electrodes": a.electrodes}
     if static is not None:
         steps, volts, solver = static["steps"], static["sensor_voltages"], dict(static["solver"])
     else:

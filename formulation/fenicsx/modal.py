@@ -19,7 +19,8 @@ Buckling ((K + lam K_sigma) x = 0): the pre-buckling path through u* is u* + s v
 assembled exactly: the UFL Gateaux derivative of the tangent form along v (the third variation of Pi)
 plus the explicit dK/dlam = K(u*, 1) - K(u*, 0) (K is affine in lam).  -K_sigma x = nu K x is a GHEP with
 K positive definite; the largest nu > 0 give the lowest positive factors lam = 1 / nu, reported as
-lam* + lam.  Sensor scenes are refused by the scene parser.
+lam* + lam.  Sensors: open electrodes are condensed out explicitly here (:class:`Condensation`: K_c and the
+condensed K_sigma; the voltages of a mode follow from its coordinates), short ones are identity rows in K.
 """
 
 from __future__ import annotations
@@ -137,12 +138,14 @@ class GeometricStiffness:
         self.form = problem._compile(ufl.derivative(K, problem.u, self.v), "tangent_derivative")
         self.A = fem.petsc.create_matrix(self.form)
 
-    def path_tangent(self, u, lam, K):
-        """v with K v = -(R(u, 1) - R(u, 0)), zero on the supports."""
+    def path_tangent(self, u, lam, K, held=None):
+        """v with K v = -(R(u, 1) - R(u, 0)), zero on the supports and on the rows ``held`` (K's identity rows)."""
         p = self.problem
         r1, r0 = p.residual(u, 1.0, p.new_residual_vector()), p.residual(u, 0.0, p.new_residual_vector())
         r1.axpy(-1.0, r0)
         r1.scale(-1.0)
+        if held is not None:
+            r1.array[held - K.getOwnershipRange()[0]] = 0.0
         ksp = PETSc.KSP().create(p.comm)
         ksp.setOperators(K)
         _factor_solver(p.comm, ksp)
@@ -173,17 +176,83 @@ class GeometricStiffness:
         return Ks
 
 
+class Condensation:
+    """The sensor voltages condensed out of distributed matrices, K_c = K_qq - K_qp D K_pq with D = K_pp^-1
+    (K_pp is diagonal: each electrode's only self-term is -perm A / h), and a derivative dK's condensed
+    derivative dK_c = dK_qq - dK_qp D K_pq - K_qp D dK_pq (K_pp is constant)."""
+
+    def __init__(self, problem, K):
+        lo, hi = K.getOwnershipRange()
+        rows = np.arange(lo, hi, dtype=PETSc.IntType)
+        self.problem = problem
+        self.q = PETSc.IS().createGeneral(rows[problem.q_mask], comm=problem.comm)
+        self.p = PETSc.IS().createGeneral(rows[~problem.q_mask], comm=problem.comm)
+        self.d = K.createSubMatrix(self.p, self.p).getDiagonal()
+        self.d.reciprocal()
+        self.Kpq = K.createSubMatrix(self.p, self.q)
+        self.KqpD = K.createSubMatrix(self.q, self.p)
+        self.KqpD.diagonalScale(None, self.d)
+
+    def _minus(self, A, left, right):
+        """A - left right (a new product)."""
+        prod = left.matMult(right)
+        A.axpy(-1.0, prod, structure=PETSc.Mat.Structure.DIFFERENT_NONZERO_PATTERN)
+        prod.destroy()
+        return A
+
+    def matrix(self, K):
+        return self._minus(K.createSubMatrix(self.q, self.q), self.KqpD, self.Kpq)
+
+    def derivative(self, dK):
+        dKqpD = dK.createSubMatrix(self.q, self.p)
+        dKqpD.diagonalScale(None, self.d)
+        out = self._minus(self._minus(dK.createSubMatrix(self.q, self.q), dKqpD, self.Kpq), self.KqpD, dK.createSubMatrix(self.p, self.q))
+        dKqpD.destroy()
+        return out
+
+    def full(self, xq):
+        """The unknown vector of a coordinates' vector: its open-circuit voltages phi = -D K_pq x_q."""
+        p = self.problem
+        x = p.new_residual_vector()
+        phi = self.Kpq.createVecLeft()
+        self.Kpq.mult(xq, phi)
+        phi.pointwiseMult(phi, self.d)
+        x.array[p.q_mask] = xq.getArray(readonly=True)
+        x.array[~p.q_mask] = -phi.getArray(readonly=True)
+        phi.destroy()
+        return x
+
+
+def _buckling_operators(problem, scene, u, lam):
+    """(K_c, -K_sigma_c, condensation or None) of the buckling eigenproblem at (u, lam): the voltages condensed
+    (open electrodes) or held at 0 (short: identity rows in K, zero rows in K_sigma, no voltage rate on the path)."""
+    K = problem.tangent(u, lam)
+    phi_rows = np.arange(*K.getOwnershipRange(), dtype=PETSc.IntType)[~problem.q_mask]
+    short = scene.analysis.electrodes == "short" and problem.num_phi
+    if short:
+        K.zeroRowsColumns(phi_rows, diag=1.0)
+    geo = GeometricStiffness(problem)
+    v = geo.path_tangent(u, lam, K, phi_rows if short else None)
+    Ks = geo.matrix(u, lam, v)
+    if short:
+        Ks.zeroRowsColumns(phi_rows, diag=0.0)
+    cond = None
+    if problem.num_phi and not short:
+        cond = Condensation(problem, K)
+        K, Ks = cond.matrix(K), cond.derivative(Ks)
+    Ks.scale(-1.0)
+    for A in (K, Ks):
+        mark_symmetric(A)
+    for obj in (v, geo.A):
+        obj.destroy()
+    return K, Ks, cond
+
+
 def buckling(problem, scene, u, lam):
     """Lowest positive buckling factors about (u, lam): (entries, [fields], eigen info, timing)."""
     a = scene.analysis
     t0 = time.perf_counter()
-    K = problem.tangent(u, lam)
-    mark_symmetric(K)
-    geo = GeometricStiffness(problem)
-    v = geo.path_tangent(u, lam, K)
-    Ks = geo.matrix(u, lam, v)
-    Ks.scale(-1.0)
-    mark_symmetric(Ks)
+    K, Ks, cond = _buckling_operators(problem, scene, u, lam)
     t1 = time.perf_counter()
     # -K_sigma x = nu K x, the largest nu (more than asked: negative nu, reversed loads, are dropped)
     eps = _eps(problem.comm, Ks, K, 2 * a.modes + 2, "largest")
@@ -192,10 +261,10 @@ def buckling(problem, scene, u, lam):
     entries, keep = buckling_entries(nu, a.modes)
     for e in entries:
         e["load_factor"] += lam
-    fields = [mode_fields(problem, X[i]) for i in keep]
-    eigen = {"method": "SLEPc Krylov-Schur GHEP (-K_sigma x = nu K x, largest nu), K_sigma by the UFL derivative",
-             "requested": a.modes, "converged": len(entries)}
-    for obj in [eps, K, Ks, v, geo.A] + X:
+    fields = [mode_fields(problem, cond.full(X[i]) if cond else X[i]) for i in keep]
+    eigen = {"method": "SLEPc Krylov-Schur GHEP (-K_sigma x = nu K x, largest nu), K_sigma by the UFL derivative"
+                       + (", voltages condensed" if cond else ""), "requested": a.modes, "converged": len(entries)}
+    for obj in [eps, K, Ks] + X:
         obj.destroy()
     return entries, fields, eigen, {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
 

@@ -446,7 +446,7 @@ def parse_scene(data, path=""):
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
     _check_supported_and_loaded(supports, loads, patches, analysis)
-    _check_eigen_scene(analysis, patches, loads)
+    _check_eigen_scene(analysis, loads)
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(loads["point"]),
@@ -693,21 +693,14 @@ def check_mode_count(analysis, free):
         raise SceneError(f"analysis.modes: {analysis.modes} modes asked, but the mesh has {free} free coordinates")
 
 
-def _check_eigen_scene(analysis, patches, loads):
-    """Eigenvalue analyses need a symmetric tangent (no follower pressure); linear buckling is for scenes without
-    sensor layers (their open-circuit voltages are not condensed there)."""
+def _check_eigen_scene(analysis, loads):
+    """Eigenvalue analyses need a symmetric tangent (no follower pressure)."""
     if analysis.kind not in ("modal", "buckling"):
         return
     for i, ld in enumerate(loads["pressure"]):
         if ld.follower:
             raise SceneError(f"loads.pressure[{i}].follower: a follower pressure has an unsymmetric tangent; "
                              f"kind = \"{analysis.kind}\" needs dead loads")
-    if analysis.kind != "buckling":
-        return
-    for i, p in enumerate(patches):
-        for side in ("top", "bottom"):
-            if any(lay.role == "sensor" for lay in getattr(p, side)):
-                raise SceneError(f"patches[{i}].{side}: a sensor layer; kind = \"buckling\" takes scenes without sensors")
 
 
 EIGEN_KEYS = ("modes", "about", "electrodes")
@@ -716,20 +709,15 @@ MAX_MODES = 1000
 
 
 def _eigen_settings(an):
-    """[analysis] keys of a modal or buckling analysis (modes, about; electrodes for modal only); refused elsewhere."""
-    kind = an.get("kind", "static")
-    allowed = {"modal": EIGEN_KEYS, "buckling": EIGEN_KEYS[:2]}.get(kind, ())
-    for key in EIGEN_KEYS:
-        if key in an and key not in allowed:
-            need = 'kind = "modal"' if key == "electrodes" else 'kind = "modal" or "buckling"'
-            raise SceneError(f"analysis.{key}: only for {need}")
-    if not allowed:
+    """[analysis] keys of a modal or buckling analysis (modes, about, electrodes); refused elsewhere."""
+    if an.get("kind", "static") not in ("modal", "buckling"):
+        for key in EIGEN_KEYS:
+            if key in an:
+                raise SceneError(f"analysis.{key}: only for kind = \"modal\" or \"buckling\"")
         return {}
-    out = {"modes": _integer(an, "modes", "analysis", 6, maximum=MAX_MODES),
-           "about": _choice(an, "about", "analysis", ("reference", "static"), "reference")}
-    if kind == "modal":
-        out["electrodes"] = _choice(an, "electrodes", "analysis", ("open", "short"), "open")
-    return out
+    return {"modes": _integer(an, "modes", "analysis", 6, maximum=MAX_MODES),
+            "about": _choice(an, "about", "analysis", ("reference", "static"), "reference"),
+            "electrodes": _choice(an, "electrodes", "analysis", ("open", "short"), "open")}
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",

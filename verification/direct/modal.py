@@ -20,10 +20,11 @@ dR/dlam = R(u*, 1) - R(u*, 0)); K_sigma is the derivative of the tangent along t
     K_sigma = d/ds K(u* + s v, lam* + s) at s = 0  ~  [K(u* + h v, lam* + h) - K(u* - h v, lam* - h)] / (2 h)
 
 (a central difference: exact for the quartic membrane energy and the linear curvature, O(h^2) otherwise,
-h from formulation.algorithms.eigen.difference_step).  It holds the stress stiffness of the pre-buckling
-membrane forces and moments and the initial-displacement terms.  -K_sigma x = nu K x (K positive definite)
-gives lam = 1 / nu; the load factor reported is lam* + lam (the total factor of the scene's loads at
-buckling, the linear estimate from the state u*).  Sensor scenes are refused by the scene parser.
+h from formulation.algorithms.eigen.difference_step), of the condensed tangent K_c when there are sensors
+(open: v carries the open-circuit voltages' rates; short: v_phi = 0 and K_qq).  It holds the stress stiffness
+of the pre-buckling membrane forces and moments and the initial-displacement terms.  -K_sigma x = nu K_c x
+(K_c positive definite) gives lam = 1 / nu; the load factor reported is lam* + lam (the total factor of the
+scene's loads at buckling, the linear estimate from the state u*).
 """
 
 from __future__ import annotations
@@ -104,39 +105,44 @@ def modal(system, u, lam, electrodes, modes):
     return frequency_entries(w2[order], modes), shapes, eigen, timing
 
 
-def path_tangent(system, u, lam, K):
-    """v = du/dlam along the equilibrium path at (u, lam): K v = -(R(u, 1) - R(u, 0))."""
+def path_tangent(system, u, lam, K, electrodes):
+    """v = du/dlam along the equilibrium path at (u, lam): K v = -(R(u, 1) - R(u, 0)); short electrodes keep
+    the voltages at 0 (v_phi = 0, the coordinates' block alone)."""
     dR = system.residual(u, 1.0, tangent=False)[0] - system.residual(u, 0.0, tangent=False)[0]
-    return spla.spsolve(K.tocsc(), -dR)
+    nf = system.nf
+    if electrodes == "short" and K.shape[0] > nf:
+        return np.concatenate([spla.spsolve(K[:nf, :nf].tocsc(), -dR[:nf]), np.zeros(K.shape[0] - nf)])
+    return np.atleast_1d(spla.spsolve(K.tocsc(), -dR))
 
 
-def geometric_stiffness(system, u, lam, v):
-    """K_sigma = d/ds K(u + s v, lam + s) by a central difference (see the module docstring)."""
+def geometric_stiffness(system, u, lam, v, electrodes):
+    """K_sigma = d/ds K_c(u + s v, lam + s) of the condensed tangent by a central difference (module docstring)."""
     model = system.model
     kind = system.free % 9
     size = max(model.scene.length, model.scene.width)
     scaled = np.where(kind < 3, v[: system.nf] / size, v[: system.nf])  # positions per plate size, gradients as they are
     h = difference_step(np.abs(scaled).max(initial=0.0))
-    Kp = system.residual(u + h * v, lam + h)[1]
-    Km = system.residual(u - h * v, lam - h)[1]
+    Kp = condensation(system.residual(u + h * v, lam + h)[1], system.nf, electrodes)[0]
+    Km = condensation(system.residual(u - h * v, lam - h)[1], system.nf, electrodes)[0]
     return ((Kp - Km) / (2.0 * h)).tocsr()
 
 
-def buckling(system, u, lam, modes):
+def buckling(system, u, lam, electrodes, modes):
     """Lowest positive buckling factors about (u, lam): (entries, shapes, eigen info, timing)."""
     t0 = time.perf_counter()
     K = system.residual(u, lam)[1].tocsr()
-    v = path_tangent(system, u, lam, K)
-    Ks = geometric_stiffness(system, u, lam, v)
+    v = path_tangent(system, u, lam, K, electrodes)
+    Kc, G = condensation(K, system.nf, electrodes)
+    Ks = geometric_stiffness(system, u, lam, v, electrodes)
     t1 = time.perf_counter()
     # -K_sigma x = nu K x: the largest nu are the lowest positive factors 1 / nu (ask for some more:
     # negative nu, buckling under reversed loads, are dropped)
-    nu, X = lowest_pairs(-Ks, K, min(2 * modes + 2, system.nf), which="LA")
+    nu, X = lowest_pairs(-Ks, Kc, min(2 * modes + 2, system.nf), which="LA")
     entries, keep = buckling_entries(nu, modes)
     for e in entries:
         e["load_factor"] += lam
-    shapes = [normalised(system, X[:, i], None) for i in keep]
-    eigen = {"method": "scipy eigsh (-K_sigma x = nu K x, largest nu), K_sigma by central difference",
+    shapes = [normalised(system, X[:, i], G) for i in keep]
+    eigen = {"method": "scipy eigsh (-K_sigma x = nu K x, largest nu), K_sigma by central difference, voltages condensed",
              "requested": modes, "converged": len(entries)}
     timing = {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
     return entries, shapes, eigen, timing

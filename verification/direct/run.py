@@ -149,8 +149,7 @@ def _run_eigen(scene, model, progress):
         system = res.system  # its supported coordinates at their prescribed values
         u, lam, static, timing = res.u, 1.0, result_of(scene, res), dict(res.timing)
     solve = modal.modal if a.kind == "modal" else modal.buckling
-    args = (a.electrodes, a.modes) if a.kind == "modal" else (a.modes,)
-    entries, shapes, eigen, t_eigen = solve(system, u, lam, *args)
+    entries, shapes, eigen, t_eigen = solve(system, u, lam, a.electrodes, a.modes)
     timing = {"static": timing["total"], "total": timing["total"] + t_eigen["assembly"] + t_eigen["linear_solve"],
               "assembly": timing["assembly"] + t_eigen["assembly"], "linear_solve": timing["linear_solve"] + t_eigen["linear_solve"],
               "eigen": t_eigen["linear_solve"]}

@@ -147,7 +147,11 @@ def test_simply_supported_plate_buckles_under_biaxial_actuator_compression(backe
     st.strip_scene(8, modes=3, about="static", tip_force=50.0, load_steps=2),
     st.strip_scene(8, kind="buckling", modes=3, tip_force=-1.0, form="exact"),
     st.plate_scene(6, "SS", kind="buckling", modes=2, voltage=100.0),
-], ids=["open", "patch-electrode", "short", "static-tension", "buckling-exact", "buckling-plate"])
+    st.strip_scene(8, kind="buckling", modes=2, tip_force=-1.0, patches=[st.bimorph_patch()], form="linear"),
+    st.strip_scene(8, kind="buckling", modes=2, tip_force=-1.0, patches=[st.bimorph_patch(electrode="patch")], form="linear"),
+    st.strip_scene(8, kind="buckling", modes=2, tip_force=-1.0, patches=[st.bimorph_patch()], electrodes="short", form="linear"),
+], ids=["open", "patch-electrode", "short", "static-tension", "buckling-exact", "buckling-plate", "buckling-open", "buckling-patch",
+        "buckling-short"])
 def test_back_ends_agree(scene):
     """Frequencies and buckling factors of the two back ends to 1e-6 (measured <= 2e-8)."""
     key = "frequency" if scene.analysis.kind == "modal" else "load_factor"
@@ -175,3 +179,18 @@ def test_simply_supported_plate_under_uniaxial_compression(backend):
     N = ref.uniaxial_buckling(st.D_PLATE, st.A_PLATE)
     got = [m["load_factor"] for m in run(st.uniaxial_plate_scene(16, N, modes=2), backend)["modes"]]
     assert np.all(rel(got, [1.0, 6.25 / 4.0]) < [4e-2, 6e-2])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_compressed_bimorph_buckles_higher_with_open_sensors(backend):
+    """Bimorph cantilever under its short-circuit Euler load (EI_sc from the laminate's compliance): short electrodes
+    buckle at factor 1, open ones at 1 + k^2 (the open-circuit bending stiffness; measured 5.5e-6 and, for k^2,
+    7.4e-4 at 16 x 2, linear curvature)."""
+    sec = st.section(st.strip_scene(1, patches=[st.bimorph_patch()]), ["bimorph"])
+    k2 = ref.strip_coupling(sec.A, sec.B, sec.D, sec.sensors)
+    EI = st.W_STRIP / np.linalg.inv(np.block([[sec.A, -sec.B], [-sec.B, sec.D]]))[3, 3]
+    P = ref.euler_column(EI, st.L_STRIP)
+    lam = {el: run(st.strip_scene(16, kind="buckling", modes=1, tip_force=-P, patches=[st.bimorph_patch()], electrodes=el,
+                                  form="linear"), backend)["modes"][0]["load_factor"] for el in ("short", "open")}
+    assert abs(lam["short"] - 1.0) < 5e-5
+    assert abs((lam["open"] / lam["short"] - 1.0) / k2 - 1.0) < 1e-2

@@ -264,7 +264,8 @@ def dynamic_result_dict(scene, backend, model, nf, history, res, timing, extra=N
     a = scene.analysis
     solver = {"converged": res.converged, "load_steps": res.steps, "cutbacks": res.rejected, "newton_iterations": res.iterations,
               "final_residual": None, "message": res.message, "time_steps": res.steps, "rejected_steps": res.rejected,
-              "integrator": {"method": "generalized-alpha", "rho_inf": a.rho_inf, "time_step": a.time_step, "adaptive": a.adaptive}}
+              "integrator": {"method": a.integrator, "rho_inf": a.rho_inf if a.integrator == "generalized-alpha" else None,
+                             "time_step": a.time_step, "adaptive": a.adaptive}}
     ext = {**_model_entries(model, nf), "history": history, **(extra or {})}
     return result_dict(scene, backend, model.form, steps, last["sensor_voltages"] if last else {}, solver, timing, ext)
 
@@ -274,7 +275,7 @@ def eigen_result_dict(scene, backend, model, nf, static, modes, eigen, timing, e
     static solve it is linearised about (None: about the reference), ``modes`` the entries of
     formulation.algorithms.eigen, ``eigen`` the eigensolver's description (method, requested, converged)."""
     a = scene.analysis
-    analysis = {"kind": a.kind, "about": a.about, **({"electrodes": a.electrodes} if a.kind == "modal" else {})}
+    analysis = {"kind": a.kind, "about": a.about, "electrodes": a.electrodes}
     if static is not None:
         steps, volts, solver = static["steps"], static["sensor_voltages"], dict(static["solver"])
     else:

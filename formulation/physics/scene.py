@@ -144,6 +144,7 @@ class Analysis:
     end_time: float = 0.0
     time_step: float = 0.0
     rho_inf: float = 1.0  # generalized-alpha spectral radius at infinite frequency (1 = no dissipation)
+    integrator: str = "generalized-alpha"  # or "energy": the midpoint rule with a discrete gradient (energy-conserving)
     output_interval: float = 0.0  # 0: every step
     adaptive: bool = False
     error_tolerance: float = 1e-3  # adaptive: local error estimate relative to the step's displacement
@@ -443,10 +444,11 @@ def parse_scene(data, path=""):
     analysis = _analysis(data.get("analysis", {}))
     _check_histories(analysis, patches, loads, histories, materials, base)
     _check_prescribed(analysis, supports["fix"])
+    _check_energy_scheme(analysis, loads)
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
     _check_supported_and_loaded(supports, loads, patches, analysis)
-    _check_eigen_scene(analysis, patches, loads)
+    _check_eigen_scene(analysis, loads)
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(loads["point"]),
@@ -693,21 +695,14 @@ def check_mode_count(analysis, free):
         raise SceneError(f"analysis.modes: {analysis.modes} modes asked, but the mesh has {free} free coordinates")
 
 
-def _check_eigen_scene(analysis, patches, loads):
-    """Eigenvalue analyses need a symmetric tangent (no follower pressure); linear buckling is for scenes without
-    sensor layers (their open-circuit voltages are not condensed there)."""
+def _check_eigen_scene(analysis, loads):
+    """Eigenvalue analyses need a symmetric tangent (no follower pressure)."""
     if analysis.kind not in ("modal", "buckling"):
         return
     for i, ld in enumerate(loads["pressure"]):
         if ld.follower:
             raise SceneError(f"loads.pressure[{i}].follower: a follower pressure has an unsymmetric tangent; "
                              f"kind = \"{analysis.kind}\" needs dead loads")
-    if analysis.kind != "buckling":
-        return
-    for i, p in enumerate(patches):
-        for side in ("top", "bottom"):
-            if any(lay.role == "sensor" for lay in getattr(p, side)):
-                raise SceneError(f"patches[{i}].{side}: a sensor layer; kind = \"buckling\" takes scenes without sensors")
 
 
 EIGEN_KEYS = ("modes", "about", "electrodes")
@@ -716,24 +711,20 @@ MAX_MODES = 1000
 
 
 def _eigen_settings(an):
-    """[analysis] keys of a modal or buckling analysis (modes, about; electrodes for modal only); refused elsewhere."""
-    kind = an.get("kind", "static")
-    allowed = {"modal": EIGEN_KEYS, "buckling": EIGEN_KEYS[:2]}.get(kind, ())
-    for key in EIGEN_KEYS:
-        if key in an and key not in allowed:
-            need = 'kind = "modal"' if key == "electrodes" else 'kind = "modal" or "buckling"'
-            raise SceneError(f"analysis.{key}: only for {need}")
-    if not allowed:
+    """[analysis] keys of a modal or buckling analysis (modes, about, electrodes); refused elsewhere."""
+    if an.get("kind", "static") not in ("modal", "buckling"):
+        for key in EIGEN_KEYS:
+            if key in an:
+                raise SceneError(f"analysis.{key}: only for kind = \"modal\" or \"buckling\"")
         return {}
-    out = {"modes": _integer(an, "modes", "analysis", 6, maximum=MAX_MODES),
-           "about": _choice(an, "about", "analysis", ("reference", "static"), "reference")}
-    if kind == "modal":
-        out["electrodes"] = _choice(an, "electrodes", "analysis", ("open", "short"), "open")
-    return out
+    return {"modes": _integer(an, "modes", "analysis", 6, maximum=MAX_MODES),
+            "about": _choice(an, "about", "analysis", ("reference", "static"), "reference"),
+            "electrodes": _choice(an, "electrodes", "analysis", ("open", "short"), "open")}
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
-                "initial", "rayleigh_alpha", "rayleigh_beta")
+                "initial", "rayleigh_alpha", "rayleigh_beta", "integrator")
+INTEGRATORS = ("generalized-alpha", "energy")
 
 
 def _dynamic_settings(an):
@@ -754,7 +745,10 @@ def _dynamic_settings(an):
         "initial": _choice(an, "initial", "analysis", ("rest", "static"), "rest"),
         "rayleigh_alpha": _number(an, "rayleigh_alpha", "analysis", default=0.0),
         "rayleigh_beta": _number(an, "rayleigh_beta", "analysis", default=0.0),
+        "integrator": _choice(an, "integrator", "analysis", INTEGRATORS, "generalized-alpha"),
     }
+    if out["integrator"] == "energy" and "rho_inf" in an:
+        raise SceneError('analysis.rho_inf: only for integrator = "generalized-alpha" (the energy scheme has no numerical dissipation)')
     adaptive = an.get("adaptive", False)
     if not isinstance(adaptive, bool):
         raise SceneError(f"analysis.adaptive: must be true or false, got {short_repr(adaptive)}")
@@ -773,6 +767,15 @@ def _dynamic_settings(an):
         raise SceneError(f"analysis.min_time_step: allows end_time / min_time_step = "
                          f"{out['end_time'] / out['min_time_step']:.3g} steps, more than {100 * MAX_TIME_STEPS}")
     return out
+
+
+def _check_energy_scheme(analysis, loads):
+    """The energy scheme's discrete gradient is that of a potential: no follower (non-conservative) pressure."""
+    if analysis.integrator != "energy":
+        return
+    for i, p in enumerate(loads["pressure"]):
+        if p.follower:
+            raise SceneError(f'analysis.integrator: "energy" needs conservative loads; loads.pressure[{i}] is a follower pressure')
 
 
 def _check_histories(analysis, patches, loads, histories, materials, base):

@@ -67,7 +67,7 @@ AGREEMENT = {
 @fenicsx_only
 @pytest.mark.parametrize("case", sorted(AGREEMENT))
 def test_backends_agree_on_each_new_load_and_support(case):
-    """Every nodal coordinate q - q0 of the two back ends, relative to its largest: measured 2e-14 to 2e-13."""
+    """Every nodal coordinate q - q0 of the two back ends, relative to its largest: measured 2e-14 to 2.1e-13."""
     sc = AGREEMENT[case]
     xd, dd, _ = static_state(sc, "direct")
     xf, df, _ = static_state(sc, "fenicsx")
@@ -79,7 +79,7 @@ def test_backends_agree_on_each_new_load_and_support(case):
 @fenicsx_only
 def test_backends_agree_on_a_dynamic_scene_with_histories():
     """Gravity ramped in, a harmonic follower pressure and a line load stepped on: the tip history of the two
-    back ends to 1e-8 of its largest value (measured 5e-12)."""
+    back ends to 1e-8 of its largest value (measured 1.0e-12)."""
     sc = strip({"gravity": [0.0, 0.0, -9.81], "gravity_history": "ramp",
                 "pressure": [{"value": 300.0, "follower": True, "history": "wave"}],
                 "line": [{"edge": "x=L", "force": [0.0, 0.0, 20.0], "history": "on"}]},
@@ -139,13 +139,13 @@ def test_cantilever_under_its_own_weight(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_prescribed_tip_displacement_bends_the_cantilever_cubic(backend):
     """A strip clamped at x = 0 with u_z = d prescribed on x = L (a tip force's cubic, in the element span):
-    w(L/2) = 5 d / 16, measured 2e-7 relative (d / L = 1e-3: the nonlinearity); u_z = d exactly on the edge."""
+    w(L/2) = 5 d / 16, measured 1.8e-8 relative (d / L = 1e-3: the nonlinearity); u_z = d exactly on the edge."""
     d = 1e-3
     sc = strip({}, {"clamped": ["x=0"], "fix": [{"edge": "x=L", "components": ["uz"], "displacement": [d]}]}, ny=1, steps=1,
                extra={"materials": {"s": {"youngs_modulus": 2e9, "poisson_ratio": 0.0}},
                       "outputs": {"points": [{"name": "mid", "at": [0.5, 0.2]}, {"name": "tip", "at": [1.0, 0.2]}]}})
     res = run(sc, backend)
-    assert point_uz(res, "mid") == pytest.approx(5 * d / 16, rel=2e-6)
+    assert point_uz(res, "mid") == pytest.approx(5 * d / 16, rel=2e-7)
     assert point_uz(res, "tip") == pytest.approx(d, rel=1e-12)
 
 
@@ -153,7 +153,7 @@ def test_prescribed_tip_displacement_bends_the_cantilever_cubic(backend):
 def test_end_line_force_equals_the_point_force_elastica(backend):
     """PL^2/EI = 5 on 16 elements: the line force P / b on x = L gives the tip of the corner point forces P / 2
     to 6e-6 (measured 6.0e-7: the line force's slope loads, +-f b^2 / 12 on r_y,z, bow the edge a little), and
-    the elastica to 4e-3, as the point forces do (measured 3.6e-4)."""
+    the elastica to 4e-3 (measured 5.3e-4)."""
     point = elastica_scene(5.0, 16)
     line = lc.line_elastica(point)
     wp, wl = (point_uz(run(sc, backend), "tip") for sc in (point, line))
@@ -166,13 +166,13 @@ def test_end_line_force_equals_the_point_force_elastica(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_follower_differs_from_dead_at_large_deflection(backend):
     """The clamped strip under 2 kPa: a follower pressure turns with the tip (it also pulls it back, u_x), so
-    its tip deflection differs from the dead load's by 17 % (measured); at 2 Pa (small deflection) by 2e-5."""
+    its tip deflection differs from the dead load's by 17 % (measured); at 2 Pa (small deflection) by 1.1e-6."""
     tips = {}
     for q in (2.0, 2000.0):
         for follower in (False, True):
             tips[q, follower] = point_uz(run(strip({"pressure": [{"value": q, "follower": follower}]}), backend), "tip")
     assert abs(tips[2000.0, True] / tips[2000.0, False] - 1.0) > 0.1
-    assert tips[2.0, True] == pytest.approx(tips[2.0, False], rel=1e-4)
+    assert tips[2.0, True] == pytest.approx(tips[2.0, False], rel=1e-5)
 
 
 def _fd_check(residual, tangent, u, du, eps):

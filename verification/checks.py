@@ -23,6 +23,7 @@ from verification.direct.run import run_direct
 from verification.direct.static import solve_static
 from verification.paper import SCENES, case1
 from verification.peers import exudyn as peer_exudyn
+from verification.peers import exudyn_modal
 from verification.studies import modal as modal_study
 
 
@@ -422,4 +423,22 @@ def modal_and_buckling():
     out.append(Check("bimorph strip, open electrodes (16 x 2)", "modes 1-4: max |f_fenicsx - f_direct| / f_direct",
                      float(np.max(np.abs(np.array(b) / np.array(a) - 1))), 0.0, "direct back end", 1e-6, backend="fenicsx",
                      absolute=True, wall=wall_f))
+    return out
+
+
+@check(quick=True)
+def exudyn_modal_peer():
+    """Eigenfrequencies of Exudyn's ANCF thin plate on the same meshes (optional extra, verification.peers.exudyn_modal)."""
+    if not exudyn_modal.available():
+        raise SkipCheck("Exudyn is not installed (optional extra: pip install exudyn; no wheel for every Python)")
+    out = []
+    for name, scene in (("cantilever strip (16 x 2)", modal_study.strip_scene(16, modes=6)),
+                        ("square plate SS (8 x 8)", modal_study.plate_scene(8, "SS", modes=6)),
+                        ("square plate CC (8 x 8)", modal_study.plate_scene(8, "CC", modes=6))):
+        ours, wall = _modes(scene)
+        peer, wall_peer = exudyn_modal.frequencies_exudyn(scene, 6)
+        err = float(np.max(np.abs(np.array(peer) / np.array(ours) - 1.0)))
+        out.append(Check(name, "modes 1-6: max |f_exudyn - f_direct| / f_direct", err, 0.0,
+                         "direct back end, same mesh (both linearise the same plate about the reference)", 1e-8, backend="exudyn",
+                         absolute=True, wall=wall_peer, extra={"direct_wall": wall}))
     return out

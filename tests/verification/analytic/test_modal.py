@@ -24,6 +24,7 @@ import pytest
 
 from tests.backends import BACKENDS, PlateProblem, run
 from verification.analytic import modal as ref
+from verification.peers import exudyn_modal
 from verification.studies import modal as st
 
 
@@ -194,3 +195,11 @@ def test_compressed_bimorph_buckles_higher_with_open_sensors(backend):
                                   form="linear"), backend)["modes"][0]["load_factor"] for el in ("short", "open")}
     assert abs(lam["short"] - 1.0) < 5e-5
     assert abs((lam["open"] / lam["short"] - 1.0) / k2 - 1.0) < 1e-2
+
+
+@pytest.mark.skipif(not exudyn_modal.available(), reason="Exudyn not installed (optional peer)")
+@pytest.mark.parametrize("scene", [st.strip_scene(16, modes=6), st.plate_scene(8, "SS", modes=6)], ids=["strip", "plate-SS"])
+def test_exudyn_eigenfrequencies_agree(scene):
+    """Exudyn's ANCF thin plate on the same mesh, about the reference: modes 1-6 to 1e-8 (measured 2e-10, 4e-13)."""
+    peer, _ = exudyn_modal.frequencies_exudyn(scene, 6)
+    assert np.all(rel(peer, frequencies(run(scene, "direct"))) < 1e-8)

@@ -85,6 +85,8 @@ def _describe(scene, limit):
     a = scene.analysis
     lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {a.load_steps} load steps, "
                  f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}")
+    if a.kind in ("modal", "buckling"):
+        lines.append(f"  eigenvalues: {a.modes} modes about the {a.about} state, {a.electrodes} sensor electrodes")
     lines.append(f"  supports: clamped {list(scene.clamped)}, pinned {list(scene.pinned)}, symmetry planes {list(scene.symmetry)}")
     lines += _support_and_load_lines(scene)
     for p in scene.outputs:

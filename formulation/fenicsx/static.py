@@ -71,13 +71,15 @@ def linear_options(comm, kind="direct", symmetric=True):
     LDL^T ("cholesky" in PETSc; MUMPS's symmetric-indefinite mode, so sensor scenes are fine): every
     operator here is symmetric (the Hessian of Pi, or M / (beta h^2) + gamma / (beta h) C + K), and it
     is cheaper than LU (linear solves 18% faster on case 3b 48 x 24, the same answer to 2.4e-12).
-    ``symmetric = False`` (a follower pressure's tangent): LU, and GMRES for the iterative choice."""
+    ``symmetric = False`` (a follower pressure's tangent): LU.  (The scene refuses the iterative choice with a
+    follower pressure: CG needs symmetry, and GMRES or BiCGStab with GAMG failed on the follower strip of
+    verification.analytic.load_cases, measured.)"""
     if kind == "direct":
         solver = default_linear_solver(comm)
         return {"ksp_type": "preonly", "pc_type": "cholesky" if solver == "mumps" and symmetric else "lu",
                 "pc_factor_mat_solver_type": solver}
     if kind == "iterative":
-        return dict(ITERATIVE) if symmetric else dict(ITERATIVE, ksp_type="gmres")
+        return dict(ITERATIVE)
     raise ValueError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {kind!r}")
 
 

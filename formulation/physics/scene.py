@@ -444,6 +444,7 @@ def parse_scene(data, path=""):
     analysis = _analysis(data.get("analysis", {}))
     _check_histories(analysis, patches, loads, histories, materials, base)
     _check_prescribed(analysis, supports["fix"])
+    _check_follower_solver(analysis, loads["pressure"])
     _check_energy_scheme(analysis, loads)
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
@@ -546,6 +547,14 @@ def _fix(tab, where, L, W):
     comps = tuple(FIX_COMPONENTS.index(c) for c in names)
     disp = _vector(tab, "displacement", where, len(comps)) if "displacement" in tab else (0.0,) * len(comps)
     return Fix(comps, disp, edge, at)
+
+
+def _check_follower_solver(analysis, pressures):
+    """A follower pressure's tangent is not symmetric: the iterative choice (CG) cannot solve it."""
+    for i, ld in enumerate(pressures):
+        if ld.follower and analysis.linear_solver == "iterative":
+            raise SceneError(f"analysis.linear_solver: \"iterative\" (CG) needs a symmetric tangent, and loads.pressure[{i}] "
+                             "is a follower pressure (unsymmetric); use \"direct\" (LU)")
 
 
 def _check_prescribed(analysis, fixes):

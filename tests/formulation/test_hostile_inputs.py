@@ -197,6 +197,8 @@ SCENES = [
      r"boundary\.fix\[0\]\.at: point \(0\.4, 0\) is outside the plate"),
     ("fix-displacement-length", scene(boundary={"fix": [{"edge": "x=0", "components": ["uz", "ux"], "displacement": [0.1]}]}),
      r"boundary\.fix\[0\]\.displacement: must be a list of 2"),
+    ("follower-iterative", scene(analysis={"linear_solver": "iterative"}, loads={"pressure": [{"value": 1.0, "follower": True}]}),
+     r"analysis\.linear_solver: \"iterative\" \(CG\) needs a symmetric tangent, and loads\.pressure\[0\]"),
     ("fix-displacement-dynamic", scene(analysis=dynamic(), boundary={"clamped": ["x=0"], "fix": [
         {"edge": "x=L", "components": ["uz"], "displacement": [0.01]}]}), r"boundary\.fix\[0\]\.displacement: prescribed displacements"),
 ]

@@ -60,7 +60,7 @@ class PlateProblem:
         self._fill_section_data()
         self.n_gauss = scene.analysis.quadrature
         self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots)
-        R, K = up.residual_and_tangent(self.Pi, self.u)
+        R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots)
         self.R_form = self._compile(R, "residual")
         self.K_form = self._compile(K, "tangent")
         self._Pi_form = None

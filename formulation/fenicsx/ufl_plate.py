@@ -25,6 +25,12 @@ the same potential with its own code):
     Pi = int [ psi(eps_m, kappa; lam, phi) + lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2 ] dA - lam F.q
 
 The point loads F.q are added to the assembled vectors (UFL has no point measure on quads).
+
+Residual and tangent are written out from the first and second variations of eps_m and kappa
+(:class:`Strains`, :func:`residual_and_tangent`) rather than taken by ufl.derivative of Pi twice
+(:func:`residual_and_tangent_ad`, kept as their reference): the same numbers to round-off, with the
+exact-curvature tangent's kernel at 4 135 scalar intermediates per quadrature point instead of
+11 071 (verification/bench/compile.py counts them, verification/bench/assembly.py times both).
 """
 
 from __future__ import annotations
@@ -121,27 +127,117 @@ def position(u):
     return r, phi
 
 
-def epsilon_m(r):
-    """Green-Lagrange membrane strain, Voigt with engineering shear (DIGEST sec. 5)."""
-    rx, ry = r.dx(0), r.dx(1)
-    # eps_m = [ (r_x.r_x - 1)/2, (r_y.r_y - 1)/2, r_x.r_y ]
-    return ufl.as_vector([(ufl.dot(rx, rx) - 1.0) / 2.0, (ufl.dot(ry, ry) - 1.0) / 2.0, ufl.dot(rx, ry)])
+#: kappa = TWIST * [r_xx.n, r_yy.n, r_xy.n] / |n|^p: the factor 2 on the twist (Voigt, engineering)
+TWIST = (1.0, 1.0, 2.0)
 
 
-def kappa(r, form, n0):
-    """Curvature vector in one of the three forms (paper eqs. 29-31); n0 = undeformed unit normal."""
-    rx, ry = r.dx(0), r.dx(1)
-    rxx, ryy, rxy = r.dx(0).dx(0), r.dx(1).dx(1), r.dx(0).dx(1)
-    if form == "linear":
-        # kappa = [ n0.r_xx, n0.r_yy, 2 n0.r_xy ]      (eq. 31, projected on n0: linear in q)
-        return ufl.as_vector([ufl.dot(n0, rxx), ufl.dot(n0, ryy), 2.0 * ufl.dot(n0, rxy)])
-    # n = r_x x r_y,  nbar = |n|
-    n = ufl.cross(rx, ry)
-    nbar = ufl.sqrt(ufl.dot(n, n))
-    # exact: p = 3 (eq. 29); simplified: p = 1 (eq. 30)
-    p = {"exact": 3, "simplified": 1}[form]
-    # kappa = [ r_xx.n, r_yy.n, 2 r_xy.n ] / nbar^p
-    return ufl.as_vector([ufl.dot(rxx, n), ufl.dot(ryy, n), 2.0 * ufl.dot(rxy, n)]) / nbar**p
+class Strains:
+    """Membrane strain and curvature of r, and their first and second variations written out.
+
+    The variations are the directional derivatives of eps_m and kappa (paper eqs. 24, 29-31) along
+    test / trial functions v, w, built once from shared intermediates (n, |n|, r_ab.n): FFCx then
+    tabulates far fewer terms than for ufl.derivative applied twice to the potential
+    (verification/bench/assembly.py measures both).
+    """
+
+    def __init__(self, r, form):
+        if form not in CURVATURE_FORMS:
+            raise ValueError(f"curvature: unknown form {form!r} (one of {', '.join(CURVATURE_FORMS)})")
+        self.form = form
+        self.rx, self.ry = r.dx(0), r.dx(1)
+        self.r2 = second_derivatives(r)
+        if form == "linear":
+            self.n0 = ufl.as_vector([0.0, 0.0, 1.0])  # undeformed normal of the flat plate
+            return
+        # n = r_x x r_y,  nbar = |n|
+        self.n = ufl.cross(self.rx, self.ry)
+        self.nbar = ufl.sqrt(ufl.dot(self.n, self.n))
+        # exact: p = 3 (eq. 29); simplified: p = 1 (eq. 30)
+        self.p = {"exact": 3, "simplified": 1}[form]
+        # s = nbar^-p,  k_i = c_i r_ab.n  (c = TWIST)
+        self.s = self.nbar ** (-self.p)
+        self.k = [c * ufl.dot(rab, self.n) for c, rab in zip(TWIST, self.r2, strict=True)]
+
+    # ---------------------------------------------------------------- membrane strain
+    def eps(self):
+        """Green-Lagrange membrane strain, Voigt with engineering shear (DIGEST sec. 5)."""
+        rx, ry = self.rx, self.ry
+        # eps_m = [ (r_x.r_x - 1)/2, (r_y.r_y - 1)/2, r_x.r_y ]
+        return ufl.as_vector([(ufl.dot(rx, rx) - 1.0) / 2.0, (ufl.dot(ry, ry) - 1.0) / 2.0, ufl.dot(rx, ry)])
+
+    def deps(self, v):
+        """d eps_m [v] = [ r_x.v_x, r_y.v_y, r_x.v_y + r_y.v_x ]."""
+        rx, ry, vx, vy = self.rx, self.ry, v.dx(0), v.dx(1)
+        return ufl.as_vector([ufl.dot(rx, vx), ufl.dot(ry, vy), ufl.dot(rx, vy) + ufl.dot(ry, vx)])
+
+    @staticmethod
+    def d2eps(v, w):
+        """d2 eps_m [v, w] = [ v_x.w_x, v_y.w_y, v_x.w_y + v_y.w_x ]."""
+        vx, vy, wx, wy = v.dx(0), v.dx(1), w.dx(0), w.dx(1)
+        return ufl.as_vector([ufl.dot(vx, wx), ufl.dot(vy, wy), ufl.dot(vx, wy) + ufl.dot(vy, wx)])
+
+    # ---------------------------------------------------------------- curvature
+    def kappa(self):
+        """Curvature vector in one of the three forms (paper eqs. 29-31)."""
+        if self.form == "linear":
+            # kappa = [ n0.r_xx, n0.r_yy, 2 n0.r_xy ]      (eq. 31, projected on n0: linear in q)
+            return self.projected(self.r2)
+        # kappa = [ r_xx.n, r_yy.n, 2 r_xy.n ] / nbar^p
+        return ufl.as_vector([k * self.s for k in self.k])
+
+    def projected(self, f2):
+        """The linear form's [ n0.f_xx, n0.f_yy, 2 n0.f_xy ] of second derivatives f2."""
+        return ufl.as_vector([c * ufl.dot(self.n0, fab) for c, fab in zip(TWIST, f2, strict=True)])
+
+    def dn(self, v):
+        """d n [v] = v_x x r_y + r_x x v_y."""
+        return ufl.cross(v.dx(0), self.ry) + ufl.cross(self.rx, v.dx(1))
+
+    def dnbar(self, v):
+        """d nbar [v] = n.dn[v] / nbar."""
+        return ufl.dot(self.n, self.dn(v)) / self.nbar
+
+    def dkappa(self, v):
+        """d kappa [v]; curved forms: kappa_i = k_i s, s = nbar^-p."""
+        v2 = second_derivatives(v)
+        if self.form == "linear":
+            # d kappa [v] = [ n0.v_xx, n0.v_yy, 2 n0.v_xy ]
+            return self.projected(v2)
+        dn, ratio = self.dn(v), self.p * self.dnbar(v) / self.nbar
+        # d k_i = c_i (v_ab.n + r_ab.dn),  d kappa_i = s (d k_i - p k_i dnbar / nbar)
+        return ufl.as_vector([self.s * (c * (ufl.dot(vab, self.n) + ufl.dot(rab, dn)) - k * ratio)
+                              for c, vab, rab, k in zip(TWIST, v2, self.r2, self.k, strict=True)])
+
+    def m_d2kappa(self, m, v, w):
+        """m . d2 kappa [v, w] (zero for the linear form), with argument-free weights m (3,)."""
+        if self.form == "linear":
+            return 0
+        p, s, nbar, n = self.p, self.s, self.nbar, self.n
+        mc = [m[i] * TWIST[i] for i in range(3)]
+        a = sum(mc[i] * self.r2[i] for i in range(3))  # sum_i m_i c_i r_ab
+        v2, w2 = second_derivatives(v), second_derivatives(w)
+        av, aw = sum(mc[i] * v2[i] for i in range(3)), sum(mc[i] * w2[i] for i in range(3))
+        dn_v, dn_w = self.dn(v), self.dn(w)
+        # d2 n [v, w] = v_x x w_y + w_x x v_y
+        d2n = ufl.cross(v.dx(0), w.dx(1)) + ufl.cross(w.dx(0), v.dx(1))
+        dnbar_v, dnbar_w = ufl.dot(n, dn_v) / nbar, ufl.dot(n, dn_w) / nbar
+        # m.d2k = sum_i m_i c_i (v_ab.dn[w] + w_ab.dn[v] + r_ab.d2n)
+        m_d2k = ufl.dot(av, dn_w) + ufl.dot(aw, dn_v) + ufl.dot(a, d2n)
+        # m.dk[v] = sum_i m_i c_i (v_ab.n + r_ab.dn[v])
+        m_dk_v, m_dk_w = ufl.dot(av, n) + ufl.dot(a, dn_v), ufl.dot(aw, n) + ufl.dot(a, dn_w)
+        m_k = ufl.dot(a, n)
+        # d2 nbar = (dn[v].dn[w] + n.d2n - dnbar[v] dnbar[w]) / nbar
+        d2nbar = (ufl.dot(dn_v, dn_w) + ufl.dot(n, d2n) - dnbar_v * dnbar_w) / nbar
+        # ds[v] = -p s dnbar[v] / nbar,  d2s = p s / nbar ((p + 1) dnbar[v] dnbar[w] / nbar - d2nbar)
+        ds_v, ds_w = -p * s * dnbar_v / nbar, -p * s * dnbar_w / nbar
+        d2s = p * s / nbar * ((p + 1) * dnbar_v * dnbar_w / nbar - d2nbar)
+        # m.d2kappa = s m.d2k + m.dk[v] ds[w] + m.dk[w] ds[v] + m.k d2s
+        return s * m_d2k + m_dk_v * ds_w + m_dk_w * ds_v + m_k * d2s
+
+
+def second_derivatives(r):
+    """(r_xx, r_yy, r_xy) of a field."""
+    return r.dx(0).dx(0), r.dx(1).dx(1), r.dx(0).dx(1)
 
 
 def psi(eps, kap, A, B, D, n_e, m_e):
@@ -151,14 +247,23 @@ def psi(eps, kap, A, B, D, n_e, m_e):
             - ufl.dot(eps, n_e) + ufl.dot(kap, m_e))
 
 
+#: e31 = e32 coupling picks eps_xx + eps_yy (and kappa_xx + kappa_yy)
+E31 = (1.0, 1.0, 0.0)
+
+
+def sensor_coupling(data, j):
+    """(dN_E/dphi_j, dM_E/dphi_j) / m of sensor slot j: cs_j and cs_j z_j (E3 = sign phi / h)."""
+    return data.cs[j], data.cs[j] * data.zs[j]
+
+
 def piezo_resultants(data, phi, slots):
     """Membrane force and moment of all piezo layers: actuators ramped by lam, sensors at phi."""
-    m = ufl.as_vector([1.0, 1.0, 0.0])  # e31 = e32 coupling picks eps_xx + eps_yy
-    lam = data.lam
-    # N_E = lam n_act + sum_j cs_j phi_j m,   cs_j = sign e31_j  (E3 = sign phi / h)
-    n_e = lam * data.n_act + sum(data.cs[j] * phi[j] for j in range(slots)) * m
+    m, lam = ufl.as_vector(E31), data.lam
+    coupling = [sensor_coupling(data, j) for j in range(slots)]
+    # N_E = lam n_act + sum_j cs_j phi_j m
+    n_e = lam * data.n_act + sum(cn * phi[j] for j, (cn, _) in enumerate(coupling)) * m
     # M_E = lam m_act + sum_j cs_j z_j phi_j m
-    m_e = lam * data.m_act + sum(data.cs[j] * data.zs[j] * phi[j] for j in range(slots)) * m
+    m_e = lam * data.m_act + sum(cm * phi[j] for j, (_, cm) in enumerate(coupling)) * m
     return n_e, m_e
 
 
@@ -173,21 +278,61 @@ def gauss_measure(mesh, n):
     return ufl.dx(domain=mesh, metadata={"quadrature_degree": 2 * n - 1, "quadrature_rule": "default"})
 
 
-def internal_potential(u, data, form, n, slots):
-    """Pi without the point loads: int [psi + w_el] dA over the reference plate."""
-    if form not in CURVATURE_FORMS:
-        raise ValueError(f"curvature: unknown form {form!r} (one of {', '.join(CURVATURE_FORMS)})")
+def energy_density(u, data, form, slots):
+    """psi + w_el per unit reference area at the state u (the integrand of the potential)."""
     r, phi = position(u)
-    n0 = ufl.as_vector([0.0, 0.0, 1.0])  # undeformed normal of the flat plate
-    eps, kap = epsilon_m(r), kappa(r, form, n0)
+    S = Strains(r, form)
     n_e, m_e = piezo_resultants(data, phi, slots)
-    # Pi_int = int [ psi(eps_m, kappa) + lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2 ] dA   (n x n Gauss points)
-    integrand = psi(eps, kap, data.A, data.B, data.D, n_e, m_e) + electric_energy(data, phi, slots)
-    return integrand * gauss_measure(u.function_space.mesh, n)
+    return psi(S.eps(), S.kappa(), data.A, data.B, data.D, n_e, m_e) + electric_energy(data, phi, slots)
 
 
-def residual_and_tangent(Pi, u):
-    """R = dPi/du (UFL Gateaux derivative) and K = dR/du."""
+def internal_potential(u, data, form, n, slots):
+    """Pi without the point loads: int [psi + w_el] dA over the reference plate (n x n Gauss points)."""
+    # Pi_int = int [ psi(eps_m, kappa) + lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2 ] dA
+    return energy_density(u, data, form, slots) * gauss_measure(u.function_space.mesh, n)
+
+
+def residual_and_tangent(u, data, form, n, slots):
+    """R(v) = dPi/du [v] and K(w, v) = d2Pi/du2 [w, v], from the variations of eps_m and kappa.
+
+    With the generalized stresses N = dpsi/deps = A eps - B kappa - N_E, M = dpsi/dkappa =
+    D kappa - B^T eps + M_E and g_j = dPi/dphi_j:
+
+        R = N.deps[v] + M.dkappa[v] + sum_j g_j v_phi_j
+        K = deps[w].(A deps[v] - B dkappa[v]) + dkappa[w].(D dkappa[v] - B^T deps[v])
+            + N.d2eps[w, v] + M.d2kappa[w, v] + sum_j (v_phi_j dg_j[w] + w_phi_j dg_j[v] - ks_j v_phi_j w_phi_j)
+
+    (the same numbers as :func:`residual_and_tangent_ad` of the potential, at a fraction of the kernel cost).
+    """
+    V = u.function_space
+    r, phi = position(u)
+    v, v_phi = position(ufl.TestFunction(V))
+    w, w_phi = position(ufl.TrialFunction(V))
+    S = Strains(r, form)
+    A, B, D = data.A, data.B, data.D
+    eps, kap = S.eps(), S.kappa()
+    n_e, m_e = piezo_resultants(data, phi, slots)
+    # N = A eps - B kappa - N_E,  M = D kappa - B^T eps + M_E
+    N = A * eps - B * kap - n_e
+    M = D * kap - B.T * eps + m_e
+    de_v, dk_v, de_w, dk_w = S.deps(v), S.dkappa(v), S.deps(w), S.dkappa(w)
+    m = ufl.as_vector(E31)
+    coupling = [sensor_coupling(data, j) for j in range(slots)]
+    # g_j = -cs_j m.eps + cs_j z_j m.kappa - ks_j phi_j,  dg_j[v] = -cs_j m.deps[v] + cs_j z_j m.dkappa[v]
+    g = [-cn * ufl.dot(m, eps) + cm * ufl.dot(m, kap) - data.ks[j] * phi[j] for j, (cn, cm) in enumerate(coupling)]
+    dg_v = [-cn * ufl.dot(m, de_v) + cm * ufl.dot(m, dk_v) for cn, cm in coupling]
+    dg_w = [-cn * ufl.dot(m, de_w) + cm * ufl.dot(m, dk_w) for cn, cm in coupling]
+    dx = gauss_measure(V.mesh, n)
+    R = ufl.dot(N, de_v) + ufl.dot(M, dk_v) + sum(g[j] * v_phi[j] for j in range(slots))
+    K = (ufl.dot(de_w, A * de_v - B * dk_v) + ufl.dot(dk_w, D * dk_v - B.T * de_v)
+         + ufl.dot(N, S.d2eps(w, v)) + S.m_d2kappa(M, w, v)
+         + sum(v_phi[j] * dg_w[j] + w_phi[j] * dg_v[j] - data.ks[j] * v_phi[j] * w_phi[j] for j in range(slots)))
+    return R * dx, K * dx
+
+
+def residual_and_tangent_ad(Pi, u):
+    """R = dPi/du and K = dR/du by UFL's Gateaux derivative of the potential (the reference of the
+    written-out variations; the benchmarks time both)."""
     V = u.function_space
     # R(v) = d/ds Pi(u + s v) at s = 0
     R = ufl.derivative(Pi, u, ufl.TestFunction(V))

@@ -6,11 +6,18 @@ Cold: FFCx code generation + C compilation into a new cache directory (``jit_opt
 see formulation.fenicsx.fem_compat.compile_form); warm: the same forms again from that directory, in the
 same process (what every later run pays).  Also checks that the warm compile wrote nothing to the
 cache (a cache hit) and that both give the same residual.
+
+Where the kernel cost goes: for each curvature form and form rank (residual, tangent), the generated
+C code of the product's forms and of the ufl.derivative forms of before issue 15
+(formulation.fenicsx.ufl_plate.residual_and_tangent_ad): its size, the scalar intermediates FFCx
+evaluates per quadrature point, and the arithmetic operations per cell (a static count of the
+tabulate_tensor function: each statement's +, -, *, /, sqrt, pow times the trip counts of its loops).
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import tempfile
 from pathlib import Path
 
@@ -32,13 +39,89 @@ def compile_once(form, cache_dir):
     return problem.jit_seconds["residual"], problem.jit_seconds["tangent"], R.norm()
 
 
+_FOR = re.compile(r"for \(int \w+ = 0; \w+ < (\d+); \+\+\w+\)")
+_OPS = re.compile(r"(?<![eE])[-+*/]|\bsqrt\b|\bpow\b")
+
+
+def _statement_ops(line):
+    """Arithmetic operations of one C statement (right-hand side; += counts one more)."""
+    if "=" not in line or re.match(r"^(const )?double \w+ = 0\.0;$", line):
+        return 0
+    rhs = re.sub(r"\[[^\]]*\]", "", line.split("=", 1)[1])  # no index arithmetic
+    return len(_OPS.findall(rhs)) + ("+=" in line)
+
+
+def kernel_stats(source):
+    """Static counts of the tabulate_tensor function of an FFCx C file: bytes, scalar intermediates per
+    quadrature point (the sv arrays) and arithmetic operations per cell."""
+    start = source.index("void tabulate_tensor_")
+    body = source[start:source.index("\n}\n", start)]
+    flops, depth, loops, pending = 0, 0, [], []  # loops: (trips, brace depth); pending: loops awaiting their body
+    for line in (ln.strip() for ln in body.splitlines()[1:]):
+        m = _FOR.match(line)
+        if m:
+            pending.append(int(m.group(1)))
+        elif line == "{":
+            depth += 1
+            if pending:
+                loops.append((int(np.prod(pending)), depth))
+                pending = []
+        elif line == "}":
+            if loops and loops[-1][1] == depth:
+                loops.pop()
+            depth -= 1
+        elif not line.startswith(("static const", "//", "{")):
+            flops += _statement_ops(line) * int(np.prod([t for t, _ in loops] + pending))
+            if line.endswith(";"):
+                pending = []
+    sv = sum(int(n) for n in re.findall(r"double sv_\w+\[(\d+)\]", body))
+    return {"c_kb": len(source) / 1024.0, "intermediates_per_point": sv, "flops_per_cell": flops}
+
+
+def code_stats(form):
+    """{(set, rank): kernel_stats} of the product's forms ("now") and the ufl.derivative ones ("before")
+    for one curvature form (case 3b's plate: actuators, a sensor slot, B != 0), each compiled alone."""
+    from formulation.fenicsx import fem_compat as fc
+    from formulation.fenicsx import ufl_plate as up
+    from formulation.fenicsx.problem import PlateProblem
+    from formulation.physics.scene import load_scene
+
+    scene = load_scene("verification/paper/scenes/case3b.toml", {"mesh": {"nx": 6, "ny": 1}, "analysis": {"curvature": form}})
+    p = PlateProblem(scene)
+    now = up.residual_and_tangent(p.u, p.data, p.form, p.n_gauss, p.slots)
+    before = up.residual_and_tangent_ad(p.Pi, p.u)
+    out = {}
+    for label, pair in (("before", before), ("now", now)):
+        for rank, ufl_form in zip(("residual", "tangent"), pair, strict=True):
+            with tempfile.TemporaryDirectory() as cache:
+                fc.compile_form(ufl_form, {"cache_dir": cache})
+                (src,) = Path(cache).glob("libffcx_forms_*.c")
+                out[label, rank] = kernel_stats(src.read_text())
+    return out
+
+
+def print_code_stats(form, stats):
+    for rank in ("residual", "tangent"):
+        b, n = stats["before", rank], stats["now", rank]
+        print(f"  {form:10s} {rank:8s}  C {b['c_kb']:6.0f} -> {n['c_kb']:5.0f} kB   intermediates/point "
+              f"{b['intermediates_per_point']:6d} -> {n['intermediates_per_point']:5d}   flops/cell "
+              f"{b['flops_per_cell']:8d} -> {n['flops_per_cell']:7d}", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m verification.bench.compile", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the linear form only")
     ap.add_argument("--forms", default="exact,simplified,linear")
+    ap.add_argument("--no-code", action="store_true", help="skip the generated-code counts")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     forms = ["linear"] if args.quick else args.forms.split(",")
+    code = {}
+    if not args.no_code:
+        header("generated code per curvature form and rank, before issue 15 (ufl.derivative twice) -> now")
+        for form in forms:
+            code[form] = code_stats(form)
+            print_code_stats(form, code[form])
     header("form compilation (residual / tangent), seconds")
     rows = []
     with tempfile.TemporaryDirectory() as cache:
@@ -51,7 +134,8 @@ def main(argv=None):
                          "residual_norms": [cold[2], warm[2]]})
             print(f"  {form:10s} cold {cold[0]:7.2f} / {cold[1]:7.2f}    warm {warm[0]:6.3f} / {warm[1]:6.3f}    "
                   f"warm from cache: {'yes' if hit else 'NO (files written)'}", flush=True)
-    write_json(args.json, {"benchmark": "compile", "rows": rows})
+    write_json(args.json, {"benchmark": "compile", "rows": rows,
+                           "code": {f: {f"{k[0]} {k[1]}": v for k, v in c.items()} for f, c in code.items()}})
     return rows
 
 

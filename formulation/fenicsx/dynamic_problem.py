@@ -122,6 +122,8 @@ class DynamicProblem:
         saved = {}
         for name in ("n_act", "m_act", "w_act", "cs", "ks"):
             func = getattr(p.data, name)
+            if func is None:  # no sensor slots
+                continue
             saved[name] = func.x.array.copy()
             func.x.array[:] = 0.0
         try:

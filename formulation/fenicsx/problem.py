@@ -33,14 +33,25 @@ from formulation.physics.scene import SceneError
 from formulation.physics.section_data import cover_data
 
 
+def form_contents(comm, form, sections):
+    """The FormContents a scene needs, the same on every rank: its largest number of sensor layers in one
+    cell, whether any cell has an actuator, whether any cell has B != 0 (exactly: a symmetric stack's B
+    is 0.0)."""
+    slots = comm.allreduce(max((len(d.sensors) for d in sections.values()), default=0), op=MPI.MAX)
+    actuators = comm.allreduce(int(any(d.actuators for d in sections.values())), op=MPI.MAX)
+    coupling = comm.allreduce(int(any(np.any(d.B) for d in sections.values())), op=MPI.MAX)
+    return up.FormContents(form, slots, bool(actuators), bool(coupling))
+
+
 class PlateProblem:
     """One scene's discrete problem in dolfinx (statics; formulation.fenicsx.dynamic_problem adds inertia).
 
     ``factors`` {history: f} scales each load and actuator group (default 1: statics); a dynamic
-    scene's initial static state uses f_h(0).
+    scene's initial static state uses f_h(0).  ``contents`` (a ufl_plate.FormContents) overrides what
+    the forms contain (benchmarks: FormContents.full); by default the scene's (:func:`form_contents`).
     """
 
-    def __init__(self, scene, comm=None, form=None, jit_options=None, factors=None):
+    def __init__(self, scene, comm=None, form=None, jit_options=None, factors=None, contents=None):
         self.scene = scene
         self.comm = comm or MPI.COMM_WORLD
         self.form = form or scene.analysis.curvature
@@ -51,7 +62,8 @@ class PlateProblem:
         self.dmesh = self.mesh.dmesh
         self.cells_per_rank = self.comm.allgather(self.mesh.num_owned)
         self.sections = cover_data(scene, self.mesh.cover)
-        self.slots = max(1, max((len(d.sensors) for d in self.sections.values()), default=0))
+        self.contents = contents or form_contents(self.comm, self.form, self.sections)
+        self.slots = self.contents.slots
         self.V = fc.function_space(self.dmesh, up.plate_element(self.slots))
         self.V9 = dx.vertex_space(self.dmesh)
         self._build_unknowns()
@@ -59,8 +71,9 @@ class PlateProblem:
         self.data = up.plate_data(self.dmesh, self.slots)
         self._fill_section_data()
         self.n_gauss = scene.analysis.quadrature
-        self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots)
-        R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots)
+        terms = {"actuators": self.contents.actuators, "coupling": self.contents.coupling}
+        self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
+        R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
         self.R_form = self._compile(R, "residual")
         self.K_form = self._compile(K, "tangent")
         self._Pi_form = None
@@ -71,10 +84,14 @@ class PlateProblem:
         self.load_groups = self._point_loads()
         self.f = self.P.createVecRight()
         self.set_factors(factors or {})
-        Vr, self._r_dofs = self.V.sub(0).collapse()
+        Vr, self._r_dofs = self._r_space().collapse() if self.slots else (self.V, slice(None))
         self._r = fem.Function(Vr)
 
     # ------------------------------------------------------------------ set-up
+    def _r_space(self):
+        """The r part of the plate space (the space itself without sensor slots)."""
+        return self.V.sub(0) if self.slots else self.V
+
     def _compile(self, ufl_form, name):
         form, seconds = fc.compile_form(ufl_form, self.jit_options)
         self.timing["jit"] += seconds
@@ -88,8 +105,9 @@ class PlateProblem:
         self.layout = dx.Layout(self.comm, self.V9, self.electrodes)
         self.n_local = self.layout.n_local
         self.q_mask = self.layout.q_mask
-        self.dg_tables = [dx.cell_dof_table(self.V.sub(0).sub(i), C) for i in range(3)]
-        self.sensor_table = dx.cell_dof_table(self.V.sub(1), C)
+        Vr = self._r_space()
+        self.dg_tables = [dx.cell_dof_table(Vr.sub(i), C) for i in range(3)]
+        self.sensor_table = dx.cell_dof_table(self.V.sub(1), C) if self.slots else np.zeros((C, 0), dtype=np.int64)
         rows, cols, vals = dx.map_entries(self.dg_tables, self.sensor_table, dx.block_table(self.V9, C),
                                           self.layout, self.mesh.corners)
         n_cells_local = self.V.dofmap.index_map.size_local * self.V.dofmap.index_map_bs
@@ -107,7 +125,7 @@ class PlateProblem:
         cover, S = self.mesh.cover, self.slots
         C = len(cover)
         arrays = {k: np.array([getattr(self.sections[c], k) for c in cover]).reshape(C, 9) for k in "ABD"}
-        for name, attr in (("cs", "c"), ("zs", "z"), ("ks", "k")):
+        for name, attr in (("cs", "c"), ("zs", "z"), ("ks", "k")) if S else ():
             arr = np.zeros((C, S))
             for e, c in enumerate(cover):
                 for j, slot in enumerate(self.sections[c].sensors):
@@ -292,7 +310,7 @@ class PlateProblem:
         n = self.layout.n_vertices
         r = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP)[:, :3].copy()
         r[:, :2] -= self.V9.tabulate_dof_coordinates()[:n, :2]
-        volt = self.u.x.array[self.sensor_table[:, 0]].copy() if self.mesh.num_owned else np.zeros(0)
+        volt = self.u.x.array[self.sensor_table[:, 0]].copy() if self.slots and self.mesh.num_owned else np.zeros(self.mesh.num_owned)
         return {"displacement": r, "sensor_voltage": volt}
 
     def displacement_p1(self):
@@ -309,11 +327,12 @@ class PlateProblem:
         return disp
 
     def sensor_fields(self):
-        """Current sensor voltage of each slot as DG0 cell functions (0 where a cell has no sensor)."""
+        """Current sensor voltage of each slot as DG0 cell functions (0 where a cell has no sensor; one zero
+        field without sensors)."""
         V0 = fc.function_space(self.dmesh, fc.standard_element("DG", 0))
         C = self.mesh.num_owned
         dst0 = dx.cell_dof_table(V0, C)
-        out = []
+        out = [fem.Function(V0, name="sensor_voltage")] if not self.slots else []
         for j in range(self.slots):
             f = fem.Function(V0, name="sensor_voltage" + (f"_{j}" if j else ""))
             if C:

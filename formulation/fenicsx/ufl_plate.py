@@ -80,8 +80,26 @@ def adini_element():
 
 
 def plate_element(slots):
-    """Mixed element [r in R^3 (Adini, cellwise), sensor voltages (DG0, one per slot)]."""
-    return fc.mixed_element([fc.blocked_element(adini_element(), 3), fc.standard_element("DG", 0, (slots,))])
+    """r in R^3 (Adini, cellwise) and, with sensors, the mixed element [r, sensor voltages (DG0, one per slot)]."""
+    r_element = fc.blocked_element(adini_element(), 3)
+    return fc.mixed_element([r_element, fc.standard_element("DG", 0, (slots,))]) if slots else r_element
+
+
+@dataclass(frozen=True)
+class FormContents:
+    """What a scene's forms contain: one compiled residual and tangent per combination (the JIT cache
+    keeps each), so that a scene leaves out what it does not need (verification/bench/assembly.py
+    measures each part's cost).  Every rank must build the same contents."""
+
+    curvature: str
+    slots: int  # sensor slots per cell: 0 = no electric unknowns, no sensor terms
+    actuators: bool = True  # actuator resultants N_E, M_E and their electric energy
+    coupling: bool = True  # the membrane-bending coupling B (False: B = 0 in every cell)
+
+    @classmethod
+    def full(cls, curvature, slots=1):
+        """Every term, a sensor slot at least (the one form of before issue 15)."""
+        return cls(curvature, max(1, slots), True, True)
 
 
 # --------------------------------------------------------------------------- coefficients
@@ -89,7 +107,8 @@ def plate_element(slots):
 class PlateData:
     """Per-cell data (DG0) and the load factor: every scene-dependent number of the form.
 
-    Filled from formulation.physics.section_data per cell, so one compiled form serves every scene.
+    Filled from formulation.physics.section_data per cell, so one compiled form serves every scene
+    with the same :class:`FormContents`; without sensor slots cs, zs, ks are None.
     """
 
     A: object  # (3, 3) membrane stiffness
@@ -107,21 +126,21 @@ class PlateData:
     SHAPES = {"A": (3, 3), "B": (3, 3), "D": (3, 3), "n_act": (3,), "m_act": (3,), "w_act": (), "cs": None,
               "zs": None, "ks": None}
 
-    def functions(self):
-        return {k: getattr(self, k) for k in self.SHAPES}
-
-
 def plate_data(mesh, slots):
-    """Zero-initialised DG0 functions (scalar, vector, 3x3, per sensor slot) and the load factor."""
-    shapes = {k: (s if s is not None else (slots,)) for k, s in PlateData.SHAPES.items()}
+    """Zero-initialised DG0 functions (scalar, vector, 3x3, per sensor slot if any) and the load factor."""
+    shapes = {k: (s if s is not None else (slots,)) for k, s in PlateData.SHAPES.items() if s is not None or slots}
     spaces = {s: fc.function_space(mesh, fc.standard_element("DG", 0, s)) for s in set(shapes.values())}
     funcs = {k: fem.Function(spaces[s], name=k) for k, s in shapes.items()}
+    funcs.update({k: None for k in PlateData.SHAPES if k not in funcs})
     return PlateData(lam=fem.Constant(mesh, 0.0), **funcs)
 
 
 # --------------------------------------------------------------------------- kinematics
 def position(u):
-    """Position field r (R^3) and the sensor voltages phi (slots) from the mixed unknown."""
+    """Position field r (R^3) and the sensor voltages phi (slots; () without sensors) of an unknown,
+    test or trial function of the plate space."""
+    if u.ufl_shape == (3,):  # no sensor slots: u = r
+        return u, ()
     # u = (r, phi): r = sum_a S_a q_a on each cell (Adini), phi_j constant per cell
     r, phi = ufl.split(u)
     return r, phi
@@ -241,10 +260,15 @@ def second_derivatives(r):
 
 
 def psi(eps, kap, A, B, D, n_e, m_e):
-    """Mechanical + piezo-coupling enthalpy per unit area (formulation.physics.section_data gives the data)."""
+    """Mechanical + piezo-coupling enthalpy per unit area (formulation.physics.section_data gives the data);
+    B, n_e, m_e None: left out (zero)."""
     # psi = 1/2 eps.A eps - eps.B kappa + 1/2 kappa.D kappa - eps.N_E + kappa.M_E
-    return (0.5 * ufl.dot(eps, A * eps) - ufl.dot(eps, B * kap) + 0.5 * ufl.dot(kap, D * kap)
-            - ufl.dot(eps, n_e) + ufl.dot(kap, m_e))
+    out = 0.5 * ufl.dot(eps, A * eps) + 0.5 * ufl.dot(kap, D * kap)
+    if B is not None:
+        out = out - ufl.dot(eps, B * kap)
+    if n_e is not None:
+        out = out - ufl.dot(eps, n_e) + ufl.dot(kap, m_e)
+    return out
 
 
 #: e31 = e32 coupling picks eps_xx + eps_yy (and kappa_xx + kappa_yy)
@@ -256,21 +280,25 @@ def sensor_coupling(data, j):
     return data.cs[j], data.cs[j] * data.zs[j]
 
 
-def piezo_resultants(data, phi, slots):
-    """Membrane force and moment of all piezo layers: actuators ramped by lam, sensors at phi."""
+def piezo_resultants(data, phi, slots, actuators=True):
+    """Membrane force and moment of all piezo layers: actuators ramped by lam, sensors at phi
+    ((None, None) without piezo terms)."""
+    if not (slots or actuators):
+        return None, None
     m, lam = ufl.as_vector(E31), data.lam
     coupling = [sensor_coupling(data, j) for j in range(slots)]
+    n_act, m_act = (data.n_act, data.m_act) if actuators else (0.0 * m, 0.0 * m)
     # N_E = lam n_act + sum_j cs_j phi_j m
-    n_e = lam * data.n_act + sum(cn * phi[j] for j, (cn, _) in enumerate(coupling)) * m
+    n_e = lam * n_act + sum(cn * phi[j] for j, (cn, _) in enumerate(coupling)) * m
     # M_E = lam m_act + sum_j cs_j z_j phi_j m
-    m_e = lam * data.m_act + sum(cm * phi[j] for j, (_, cm) in enumerate(coupling)) * m
+    m_e = lam * m_act + sum(cm * phi[j] for j, (_, cm) in enumerate(coupling)) * m
     return n_e, m_e
 
 
-def electric_energy(data, phi, slots):
+def electric_energy(data, phi, slots, actuators=True):
     """Pure electric part of the enthalpy per unit area (actuators at lam V, sensors at phi)."""
     # w_el = lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2,  w_act = -1/2 sum_act perm V^2 / h
-    return data.lam**2 * data.w_act - 0.5 * sum(data.ks[j] * phi[j] ** 2 for j in range(slots))
+    return (data.lam**2 * data.w_act if actuators else 0) - 0.5 * sum(data.ks[j] * phi[j] ** 2 for j in range(slots))
 
 
 def gauss_measure(mesh, n):
@@ -278,21 +306,23 @@ def gauss_measure(mesh, n):
     return ufl.dx(domain=mesh, metadata={"quadrature_degree": 2 * n - 1, "quadrature_rule": "default"})
 
 
-def energy_density(u, data, form, slots):
-    """psi + w_el per unit reference area at the state u (the integrand of the potential)."""
+def energy_density(u, data, form, slots, actuators=True, coupling=True):
+    """psi + w_el per unit reference area at the state u (the integrand of the potential); actuators /
+    coupling False leave out the actuator terms / B (FormContents)."""
     r, phi = position(u)
     S = Strains(r, form)
-    n_e, m_e = piezo_resultants(data, phi, slots)
-    return psi(S.eps(), S.kappa(), data.A, data.B, data.D, n_e, m_e) + electric_energy(data, phi, slots)
+    n_e, m_e = piezo_resultants(data, phi, slots, actuators)
+    return (psi(S.eps(), S.kappa(), data.A, data.B if coupling else None, data.D, n_e, m_e)
+            + electric_energy(data, phi, slots, actuators))
 
 
-def internal_potential(u, data, form, n, slots):
+def internal_potential(u, data, form, n, slots, actuators=True, coupling=True):
     """Pi without the point loads: int [psi + w_el] dA over the reference plate (n x n Gauss points)."""
     # Pi_int = int [ psi(eps_m, kappa) + lam^2 w_act - 1/2 sum_j (perm/h)_j phi_j^2 ] dA
-    return energy_density(u, data, form, slots) * gauss_measure(u.function_space.mesh, n)
+    return energy_density(u, data, form, slots, actuators, coupling) * gauss_measure(u.function_space.mesh, n)
 
 
-def residual_and_tangent(u, data, form, n, slots):
+def residual_and_tangent(u, data, form, n, slots, actuators=True, coupling=True):
     """R(v) = dPi/du [v] and K(w, v) = d2Pi/du2 [w, v], from the variations of eps_m and kappa.
 
     With the generalized stresses N = dpsi/deps = A eps - B kappa - N_E, M = dpsi/dkappa =
@@ -303,28 +333,33 @@ def residual_and_tangent(u, data, form, n, slots):
             + N.d2eps[w, v] + M.d2kappa[w, v] + sum_j (v_phi_j dg_j[w] + w_phi_j dg_j[v] - ks_j v_phi_j w_phi_j)
 
     (the same numbers as :func:`residual_and_tangent_ad` of the potential, at a fraction of the kernel cost).
+    Left out when absent: the B terms (coupling False), N_E and M_E (no sensor slots and no actuators).
     """
     V = u.function_space
     r, phi = position(u)
     v, v_phi = position(ufl.TestFunction(V))
     w, w_phi = position(ufl.TrialFunction(V))
     S = Strains(r, form)
-    A, B, D = data.A, data.B, data.D
+    A, D = data.A, data.D
     eps, kap = S.eps(), S.kappa()
-    n_e, m_e = piezo_resultants(data, phi, slots)
-    # N = A eps - B kappa - N_E,  M = D kappa - B^T eps + M_E
-    N = A * eps - B * kap - n_e
-    M = D * kap - B.T * eps + m_e
     de_v, dk_v, de_w, dk_w = S.deps(v), S.dkappa(v), S.deps(w), S.dkappa(w)
+    # N = A eps - B kappa - N_E,  M = D kappa - B^T eps + M_E;  A deps[v] - B dkappa[v],  D dkappa[v] - B^T deps[v]
+    N, M, dN_v, dM_v = A * eps, D * kap, A * de_v, D * dk_v
+    if coupling:
+        B = data.B
+        N, M, dN_v, dM_v = N - B * kap, M - B.T * eps, dN_v - B * dk_v, dM_v - B.T * de_v
+    n_e, m_e = piezo_resultants(data, phi, slots, actuators)
+    if n_e is not None:
+        N, M = N - n_e, M + m_e
     m = ufl.as_vector(E31)
-    coupling = [sensor_coupling(data, j) for j in range(slots)]
+    sensors = [sensor_coupling(data, j) for j in range(slots)]
     # g_j = -cs_j m.eps + cs_j z_j m.kappa - ks_j phi_j,  dg_j[v] = -cs_j m.deps[v] + cs_j z_j m.dkappa[v]
-    g = [-cn * ufl.dot(m, eps) + cm * ufl.dot(m, kap) - data.ks[j] * phi[j] for j, (cn, cm) in enumerate(coupling)]
-    dg_v = [-cn * ufl.dot(m, de_v) + cm * ufl.dot(m, dk_v) for cn, cm in coupling]
-    dg_w = [-cn * ufl.dot(m, de_w) + cm * ufl.dot(m, dk_w) for cn, cm in coupling]
+    g = [-cn * ufl.dot(m, eps) + cm * ufl.dot(m, kap) - data.ks[j] * phi[j] for j, (cn, cm) in enumerate(sensors)]
+    dg_v = [-cn * ufl.dot(m, de_v) + cm * ufl.dot(m, dk_v) for cn, cm in sensors]
+    dg_w = [-cn * ufl.dot(m, de_w) + cm * ufl.dot(m, dk_w) for cn, cm in sensors]
     dx = gauss_measure(V.mesh, n)
     R = ufl.dot(N, de_v) + ufl.dot(M, dk_v) + sum(g[j] * v_phi[j] for j in range(slots))
-    K = (ufl.dot(de_w, A * de_v - B * dk_v) + ufl.dot(dk_w, D * dk_v - B.T * de_v)
+    K = (ufl.dot(de_w, dN_v) + ufl.dot(dk_w, dM_v)
          + ufl.dot(N, S.d2eps(w, v)) + S.m_d2kappa(M, w, v)
          + sum(v_phi[j] * dg_w[j] + w_phi[j] * dg_v[j] - data.ks[j] * v_phi[j] * w_phi[j] for j in range(slots)))
     return R * dx, K * dx

@@ -4,8 +4,9 @@ independent reference: the two share the scene and the physics definitions (form
 not the mesh, numbering, supports, loads, electrodes, kinematics or assembly.  States are carried
 from one numbering to the other by the vertex coordinates (verification.crosscheck).
 
-Compiled forms: one residual + one tangent per curvature form (all scene data are DG0/Constant
-coefficients), plus small ones (energy, displacement output, quadrature and patch-test probes).
+Compiled forms: one residual + one tangent per curvature form and form contents (sensor slots,
+actuators, B; all scene data are DG0/Constant coefficients), plus small ones (energy, displacement
+output, quadrature and patch-test probes).
 """
 
 import json
@@ -221,15 +222,42 @@ def test_graded_gmsh_mesh_matches_direct():
     assert_same_solution(rd, rf)
 
 
-def test_one_compiled_form_serves_every_scene(tmp_path):
-    """Scenes with other meshes, laminates, sensors and loads add no compiled module to a fresh JIT cache."""
+def test_one_compiled_form_per_form_contents(tmp_path):
+    """Scenes with the same form contents (other meshes, laminates, sensors, loads) add no compiled module
+    to a fresh JIT cache; a purely mechanical scene compiles its own forms, without sensor slots."""
     jit = {"cache_dir": str(tmp_path)}
-    PlateProblem(coarse("case1", "linear"), jit_options=jit)
-    modules = sorted(p.name for p in tmp_path.glob("*.so"))
-    assert len(modules) >= 2  # residual and tangent (and their elements)
-    for scene in (coarse("case3a", "linear"), coarse("case3c", "linear"), parse_scene(piezo_plate(analysis={"curvature": "linear"}))):
-        PlateProblem(scene, jit_options=jit)
-        assert sorted(p.name for p in tmp_path.glob("*.so")) == modules
+
+    def modules():
+        return sorted(p.name for p in tmp_path.glob("*.so"))
+
+    first = PlateProblem(coarse("case2", "linear"), jit_options=jit)
+    assert first.contents == up.FormContents("linear", 1, True, False)  # a sensor, actuators, B = 0
+    known = modules()
+    assert len(known) >= 2  # residual and tangent (and their elements)
+    for case in ("case3a", "case3c"):
+        assert PlateProblem(coarse(case, "linear"), jit_options=jit).contents == first.contents
+        assert modules() == known
+    mechanical = PlateProblem(coarse("case1", "linear"), jit_options=jit)
+    assert mechanical.contents == up.FormContents("linear", 0, False, False) and mechanical.num_phi == 0
+    assert len(modules()) > len(known)
+
+
+@pytest.mark.parametrize("case", ["case1", "case3b", "case3c"])
+def test_left_out_terms_change_no_number(case):
+    """The forms of what a scene contains (no sensor slots, no actuator or B terms where the scene has
+    none) give the residual, tangent and energy of the forms with every term, at a random state."""
+    scene = coarse(case, "exact")
+    lean = PlateProblem(scene)
+    full = PlateProblem(scene, contents=up.FormContents.full("exact", lean.slots))
+    assert lean.contents != full.contents
+    rng = np.random.default_rng(3)
+    u = lean.initial()
+    u.setArray(u.getArray() + 1e-2 * rng.standard_normal(u.getLocalSize()))
+    R = [p.residual(u, 0.6, p.new_residual_vector()).getArray() for p in (lean, full)]
+    K = [to_scipy(p.tangent(u, 0.6)) for p in (lean, full)]
+    assert np.abs(R[0] - R[1]).max() <= 1e-13 * np.abs(R[1]).max()  # measured: bitwise equal
+    assert abs(K[0] - K[1]).max() <= 1e-13 * abs(K[1]).max()
+    assert lean.energy(u, 0.6) == pytest.approx(full.energy(u, 0.6), rel=1e-13)
 
 
 def test_failing_solve_stops_like_direct_and_keeps_last_step(tmp_path):

@@ -17,7 +17,9 @@ basis at the point (the work-equivalent nodal forces), F = P^T F_cells.
 
 from __future__ import annotations
 
+import hashlib
 import time
+from pathlib import Path
 
 import numpy as np
 import ufl
@@ -31,6 +33,28 @@ from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.mesh import plate_mesh
 from formulation.physics.scene import SceneError
 from formulation.physics.section_data import cover_data
+
+
+def host_cpu_tag():
+    """A short hash of this CPU's model and instruction-set flags (/proc/cpuinfo; "generic" elsewhere)."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return "generic"
+    keys = [ln for ln in lines if ln.split(":")[0].strip() in ("model name", "flags")][:2]
+    return hashlib.sha1("\n".join(keys).encode()).hexdigest()[:12]
+
+
+def jit_defaults():
+    """C compiler flags of the JIT-compiled forms (user jit_options override them).
+
+    -march=native lets gcc vectorize FFCx's element-tensor loops (AVX); -ffp-contract=off keeps it from
+    fusing multiply-adds, so the numbers stay bitwise those of dolfinx's default -O2 (measured with
+    verification/bench/assembly.py, which times both).  The CPU tag in a define gives every CPU type its
+    own JIT cache entries: a cache shared with another machine never loads code for instructions the
+    CPU lacks.
+    """
+    return {"cffi_extra_compile_args": ["-O2", "-g0", "-march=native", "-ffp-contract=off", f"-DANCF_CPU_{host_cpu_tag()}"]}
 
 
 def form_contents(comm, form, sections):
@@ -55,7 +79,7 @@ class PlateProblem:
         self.scene = scene
         self.comm = comm or MPI.COMM_WORLD
         self.form = form or scene.analysis.curvature
-        self.jit_options = dict(jit_options or {})
+        self.jit_options = {**jit_defaults(), **(jit_options or {})}
         self.timing = {"jit": 0.0, "assembly": 0.0}
         self.jit_seconds = {}  # per compiled form
         self.mesh = plate_mesh(scene, self.comm)

@@ -382,7 +382,7 @@ def mass_form(V, rho_A, n):
     rho_A = sum_k rho_k h_k per cell (DG0), no rotary inertia (paper eq. 19); the sensor voltages
     have no inertia (their rows are zero).  Same n x n Gauss rule as the potential (exact: Q3 x Q3).
     """
-    r_du, _ = ufl.split(ufl.TrialFunction(V))
-    r_v, _ = ufl.split(ufl.TestFunction(V))
+    r_du, _ = position(ufl.TrialFunction(V))
+    r_v, _ = position(ufl.TestFunction(V))
     # M(du, v) = int rho_A (sum_a S_a du_a) . (sum_b S_b v_b) dA
     return rho_A * ufl.dot(r_du, r_v) * gauss_measure(V.mesh, n)

@@ -2,15 +2,24 @@
 
     python -m verification.bench.assembly [--quick] [--sizes 96,1008,10080,101376] [--repeat 3] [--json FILE]
 
-Case 3b (two-sided actuators, exact curvature, 5 x 5 Gauss points) meshed nx x ny, at one random
-deformed state (the same for both).  Direct: ``System.residual`` without and with the tangent
-(element kernels + bincount CSR assembly).  FEniCSx: ``assemble_vector`` / ``assemble_matrix`` of
-the compiled forms (serial), and the same through the unknown map P (R = P^T R_dolfinx,
-K = P^T K_dolfinx P).  "before": the forms as ufl.derivative of the potential, applied twice
-(formulation.fenicsx.ufl_plate.residual_and_tangent_ad, the code before issue 15); "now": the
-written-out variations the product compiles (ufl_plate.residual_and_tangent), timed in the same run.
-Also the relative difference of the two back ends' residuals and tangents (the same unknown
-numbering), and of the two form sets, which must be at round-off: the timings compare the same numbers.
+Case 3b (two-sided actuators, B = 0, no sensors, exact curvature, 5 x 5 Gauss points) meshed nx x ny,
+at one random deformed state (the same for all).  Direct: ``System.residual`` without and with the
+tangent (element kernels + bincount CSR assembly).  FEniCSx: ``assemble_vector`` / ``assemble_matrix``
+of the compiled forms (serial), and the same through the unknown map P (R = P^T R_dolfinx,
+K = P^T K_dolfinx P).  Three FEniCSx form sets, timed in the same run:
+
+    before    ufl.derivative of the potential applied twice, every term, a sensor slot, dolfinx's
+              -O2 (formulation.fenicsx.ufl_plate.residual_and_tangent_ad: the forms of before issue 15)
+    all       the written-out variations (ufl_plate.residual_and_tangent), every term, a sensor slot
+    now       the written-out variations with what the scene contains (ufl_plate.FormContents):
+              what the product compiles for case 3b (no sensor slot, no B terms)
+
+A second table prices each left-out part on one mesh: the written-out forms with every term, then
+without the sensor slot, without B, without the actuator terms (case 3b's data; the answers of the
+last one differ, since case 3b has actuators: a cost figure only), and the product's forms compiled
+with dolfinx's default flags instead of the product's (formulation.fenicsx.problem.jit_defaults).  Also the relative difference of
+the back ends' residuals and tangents (the same unknown numbering) and of the form sets, which must be
+at round-off: the timings compare the same numbers.
 """
 
 from __future__ import annotations
@@ -34,50 +43,65 @@ def state(system, seed=0):
     return u
 
 
-def assemble_pair(problem, R_form, K_form):
-    """(vector, matrix) closures assembling two compiled forms into the problem's dolfinx vector and matrix."""
-    from dolfinx import fem
-
-    def vec():
-        with problem._b.localForm() as loc:
-            loc.set(0.0)
-        fem.petsc.assemble_vector(problem._b, R_form)
-        return problem._b
-
-    def mat():
-        problem._A.zeroEntries()
-        fem.petsc.assemble_matrix(problem._A, K_form)
-        problem._A.assemble()
-        return problem._A
-
-    return vec, mat
-
-
-def before_forms(problem, repeat):
-    """Times of the ufl.derivative forms (compiled here) and their largest relative difference from the
-    product's forms (vector and matrix entries, in dolfinx's cell numbering)."""
-    from formulation.fenicsx import fem_compat as fc
-    from formulation.fenicsx import ufl_plate as up
-
-    R, K = up.residual_and_tangent_ad(problem.Pi, problem.u)
-    vec_ad, mat_ad = assemble_pair(problem, fc.compile_form(R, problem.jit_options)[0], fc.compile_form(K, problem.jit_options)[0])
-    vec_now, mat_now = assemble_pair(problem, problem.R_form, problem.K_form)
-    b_now, A_now = vec_now().getArray().copy(), dense(mat_now())
-    b_ad, A_ad = vec_ad().getArray().copy(), dense(mat_ad())
-    diff = max(float(np.abs(b_ad - b_now).max() / np.abs(b_ad).max()), float(abs(A_ad - A_now).max() / abs(A_ad).max()))
-    t_r, _, _ = best_of(vec_ad, repeat)
-    t_k, _, _ = best_of(mat_ad, repeat)
-    return {"residual": t_r, "tangent": t_k}, diff
-
-
 def dense(mat):
     """A PETSc matrix as scipy CSR."""
     ai, aj, av = mat.getValuesCSR()
     return sp.csr_matrix((av, aj, ai), shape=mat.getSize())
 
 
-def measure(E, repeat, lam=1.0, with_before=True):
+def time_forms(problem, x, lam, repeat):
+    """Best times of the problem's compiled residual and tangent alone (dolfinx assembly, serial), then
+    through P, and the P-mapped R (array) and K (scipy) at (x, lam)."""
+    from dolfinx import fem
+
+    problem.set_state(x, lam)
+
+    def vec():
+        with problem._b.localForm() as loc:
+            loc.set(0.0)
+        fem.petsc.assemble_vector(problem._b, problem.R_form)
+
+    def mat():
+        problem._A.zeroEntries()
+        fem.petsc.assemble_matrix(problem._A, problem.K_form)
+        problem._A.assemble()
+
+    vec(), mat()
+    t_r, _, n_r = best_of(vec, repeat)
+    t_k, _, n_k = best_of(mat, repeat)
+    R = problem.new_residual_vector()
+    t_pr, _, _ = best_of(lambda: problem.residual(x, lam, R), repeat)
+    K = problem.tangent(x, lam)
+    t_pk, _, _ = best_of(lambda: problem.tangent(x, lam, K), repeat)
+    times = {"residual": t_r, "tangent": t_k, "residual_tangent": t_r + t_k, "residual_via_P": t_pr,
+             "tangent_via_P": t_pk, "runs": min(n_r, n_k)}
+    return times, R.getArray(readonly=True).copy(), dense(K)
+
+
+#: dolfinx's own C flags of JIT-compiled forms (the product adds -march=native: problem.jit_defaults)
+DOLFINX_FLAGS = {"cffi_extra_compile_args": ["-O2", "-g0"]}
+
+
+def problem_with(scene, contents, ad=False, jit_options=None):
+    """A PlateProblem with the given form contents (None: the scene's); ad: its forms by ufl.derivative."""
+    from formulation.fenicsx import fem_compat as fc
+    from formulation.fenicsx import ufl_plate as up
     from formulation.fenicsx.problem import PlateProblem
+
+    problem = PlateProblem(scene, contents=contents, jit_options=jit_options)
+    if ad:
+        R, K = up.residual_and_tangent_ad(problem.Pi, problem.u)
+        problem.R_form, problem.K_form = (fc.compile_form(f, problem.jit_options)[0] for f in (R, K))
+    return problem
+
+
+def rel_diff(a, b):
+    """Largest relative difference of two (array, scipy matrix) pairs."""
+    return max(float(np.abs(a[0] - b[0]).max() / np.abs(b[0]).max()), float(abs(a[1] - b[1]).max() / abs(b[1]).max()))
+
+
+def measure(E, repeat, lam=1.0, with_before=True):
+    from formulation.fenicsx import ufl_plate as up
     from formulation.physics.scene import load_scene
     from verification.crosscheck import direct_index
     from verification.direct.model import System, build_model
@@ -93,40 +117,67 @@ def measure(E, repeat, lam=1.0, with_before=True):
     t_dr, (Rd, _), n1 = best_of(lambda: system.residual(u, lam, tangent=False), repeat)
     t_drk, (_, Kd), n2 = best_of(lambda: system.residual(u, lam), repeat)
 
-    problem = PlateProblem(scene)
+    problem = problem_with(scene, None)
     index, free = direct_index(problem, model)
     x = problem.new_residual_vector()
     x.setArray(u[index])
-    problem.set_state(x, lam)
-
-    vec, mat = assemble_pair(problem, problem.R_form, problem.K_form)
-    vec(), mat()
-    t_fr, _, n3 = best_of(vec, repeat)
-    t_fk, _, n4 = best_of(mat, repeat)
-    before, ad_diff = before_forms(problem, repeat) if with_before else ({}, float("nan"))
-    Rf = problem.new_residual_vector()
-    t_fpr, _, _ = best_of(lambda: problem.residual(x, lam, Rf), repeat)
-    Kf = problem.tangent(x, lam)
-    t_fpk, _, _ = best_of(lambda: problem.tangent(x, lam, Kf), repeat)
+    now, Rf, Kf = time_forms(problem, x, lam, repeat)
+    full = up.FormContents.full(problem.form)
+    sets = {"all": problem_with(scene, full)}
+    if with_before:
+        sets["before"] = problem_with(scene, full, ad=True, jit_options=DOLFINX_FLAGS)
+    timed = {name: time_forms(p, x, lam, repeat) for name, p in sets.items()}
     # agreement on the free unknowns (serial: the PETSc vector / matrix is the whole system)
     k = index[free]
-    r = Rf.getArray(readonly=True)[free]
-    Rd = Rd[k]
-    Kf_sp = dense(Kf)[free][:, free]
+    r, Rd = Rf[free], Rd[k]
     Kd = Kd.tocsr()[k][:, k]
-    dK = abs(Kf_sp - Kd).max() / abs(Kd).max()
+    dK = abs(Kf[free][:, free] - Kd).max() / abs(Kd).max()
     # the round-off floor of a residual in absolute coordinates (formulation.algorithms.newton); it grows
     # under refinement, so relative differences grow with it
     floor = tangent_floor(Kd, u[k], k < model.num_q)
-    return {"elements": E, "grid": [nx, ny], "unknowns": system.size,
+    nan = {"residual": np.nan, "tangent": np.nan, "residual_tangent": np.nan}
+    return {"elements": E, "grid": [nx, ny], "unknowns": system.size, "contents": str(problem.contents),
             "direct": {"residual": t_dr, "residual_tangent": t_drk},
-            "fenicsx": {"residual": t_fr, "tangent": t_fk, "residual_tangent": t_fr + t_fk,
-                        "residual_via_P": t_fpr, "tangent_via_P": t_fpk},
-            "fenicsx_before": dict(before, residual_tangent=sum(before.values()) if before else float("nan")),
-            "before_now_rel_diff": ad_diff,
+            "fenicsx": now, "fenicsx_all_terms": timed["all"][0],
+            "fenicsx_before": timed["before"][0] if with_before else nan,
+            "vs_all_terms_rel_diff": rel_diff((Rf, Kf), timed["all"][1:]),
+            "vs_before_rel_diff": rel_diff((Rf, Kf), timed["before"][1:]) if with_before else np.nan,
             "residual_rel_diff": float(np.linalg.norm(r - Rd) / np.linalg.norm(Rd)),
             "tangent_rel_diff": float(dK), "residual_diff_over_roundoff": float(np.abs(r - Rd).max() / floor),
-            "runs": min(n1, n2, n3, n4)}
+            "runs": min(n1, n2, now["runs"])}
+
+
+def part_costs(E, repeat, lam=1.0):
+    """R+K seconds of the written-out forms on case 3b's mesh with every term, then leaving out one part
+    after the other (sensor slot, B, actuator terms)."""
+    from formulation.fenicsx import ufl_plate as up
+    from formulation.physics.scene import load_scene
+
+    nx, ny = GRIDS[E]
+    scene = load_scene(SCENE, {"mesh": {"nx": nx, "ny": ny}})
+    form = scene.analysis.curvature
+    variants = {"every term, a sensor slot": (up.FormContents(form, 1, True, True), None),
+                "no sensor slot": (up.FormContents(form, 0, True, True), None),
+                "no sensor slot, no B": (up.FormContents(form, 0, True, False), None),
+                "no piezo terms, no B": (up.FormContents(form, 0, False, False), None),
+                "no sensor slot, no B, -O2": (up.FormContents(form, 0, True, False), DOLFINX_FLAGS)}
+    out = {}
+    for name, (contents, jit) in variants.items():
+        p = problem_with(scene, contents, jit_options=jit)
+        x = p.initial()
+        x.setArray(x.getArray() + 1e-3 * np.random.default_rng(0).standard_normal(x.getLocalSize()))
+        out[name] = time_forms(p, x, lam, repeat)[0]["residual_tangent"]
+    return out
+
+
+def print_row(r):
+    E, d, f, a, b = r["elements"], r["direct"], r["fenicsx"], r["fenicsx_all_terms"], r["fenicsx_before"]
+    us = {k: 1e6 * v["residual_tangent"] / E for k, v in (("d", d), ("f", f), ("a", a), ("b", b))}
+    print(f"{E:7d} {r['unknowns']:9d} | {d['residual']:8.4f} {d['residual_tangent']:8.4f} {us['d']:6.1f} | "
+          f"{f['residual']:8.4f} {f['tangent']:8.4f} {us['f']:6.1f} | {us['a']:6.1f} {us['b']:6.1f} | "
+          f"{f['residual_via_P'] + f['tangent_via_P']:8.4f} | {us['f'] / us['d']:5.2f} {us['a'] / us['d']:5.2f} "
+          f"{us['b'] / us['d']:6.2f} | {r['residual_rel_diff']:8.1e} {r['tangent_rel_diff']:8.1e} "
+          f"{r['residual_diff_over_roundoff']:5.2f} {r['vs_all_terms_rel_diff']:8.1e} {r['vs_before_rel_diff']:8.1e}", flush=True)
 
 
 def main(argv=None):
@@ -134,35 +185,36 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="96 and 288 elements")
     ap.add_argument("--sizes", default="96,1008,10080,101376")
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--no-before", action="store_true", help="skip the forms of before issue 15")
+    ap.add_argument("--no-before", action="store_true", help="skip the ufl.derivative forms of before issue 15")
+    ap.add_argument("--parts", type=int, default=None, metavar="E", help="mesh of the part-cost table (default: the first size)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     sizes = [96, 288] if args.quick else [int(s) for s in args.sizes.split(",")]
     header("assembly: residual + tangent per element, case 3b, exact curvature, 5 x 5 Gauss points"
            f" (kernel {os.environ.get('ANCF_KERNEL', 'default')})")
-    print(f"{'E':>7} {'unknowns':>9} | {'direct R':>9} {'R+K':>9} {'us/el':>7} | {'FFCx R':>9} {'K':>9} {'us/el':>7} | "
-          f"{'before':>7} | {'via P R+K':>9} | {'now/dir':>7} {'before/dir':>10} | {'|dR|/|R|':>9} {'max|dK|/max|K|':>14} "
-          f"{'floor':>6} {'bef-now':>8}", flush=True)
+    print(f"{'E':>7} {'unknowns':>9} | {'direct R':>8} {'R+K':>8} {'us/el':>6} | {'FFCx R':>8} {'K':>8} {'us/el':>6} | "
+          f"{'all':>6} {'before':>6} | {'via P':>8} | {'now':>5} {'all':>5} {'before':>6} | {'|dR|/|R|':>8} {'dK':>8} "
+          f"{'floor':>5} {'vs all':>8} {'vs bef':>8}", flush=True)
     rows = []
     for E in sizes:
-        r = measure(E, args.repeat, with_before=not args.no_before)
-        rows.append(r)
-        d, f, b = r["direct"], r["fenicsx"], r["fenicsx_before"]
-        print(f"{E:7d} {r['unknowns']:9d} | {d['residual']:9.4f} {d['residual_tangent']:9.4f} "
-              f"{1e6 * d['residual_tangent'] / E:7.1f} | {f['residual']:9.4f} {f['tangent']:9.4f} "
-              f"{1e6 * f['residual_tangent'] / E:7.1f} | {1e6 * b['residual_tangent'] / E:7.1f} | "
-              f"{f['residual_via_P'] + f['tangent_via_P']:9.4f} | {f['residual_tangent'] / d['residual_tangent']:7.2f} "
-              f"{b['residual_tangent'] / d['residual_tangent']:10.2f} | {r['residual_rel_diff']:9.1e} {r['tangent_rel_diff']:14.1e} "
-              f"{r['residual_diff_over_roundoff']:6.2f} {r['before_now_rel_diff']:8.1e}", flush=True)
+        rows.append(measure(E, args.repeat, with_before=not args.no_before))
+        print_row(rows[-1])
     Es = [r["elements"] for r in rows]
     p_d = fitted_exponent(Es, [r["direct"]["residual_tangent"] for r in rows])
     p_f = fitted_exponent(Es, [r["fenicsx"]["residual_tangent"] for r in rows])
     print(f"fitted exponent of R+K cost vs elements: direct {p_d:.2f}, FEniCSx {p_f:.2f} (1 = linear)")
-    print("(seconds, best of --repeat; us/el = R+K per element; now/dir, before/dir = the FFCx forms' R+K time over the "
-          "direct back end's R+K, now and with the ufl.derivative forms of before issue 15; floor: max|dR| over "
-          "eps max|K| max|q|, the residual's round-off level in absolute coordinates; bef-now: largest relative "
-          "difference of the two FFCx form sets' vector and matrix)")
-    write_json(args.json, {"benchmark": "assembly", "rows": rows, "exponent": {"direct": p_d, "fenicsx": p_f}})
+    print("(seconds, best of --repeat; us/el: R+K per element; FFCx now / all terms / before over direct: the "
+          "ratios of R+K times; dK: max|dK|/max|K| against direct; floor: max|dR| over eps max|K| max|q|, the "
+          "residual's round-off level in absolute coordinates; vs all, vs bef: largest relative difference of "
+          "R and K (through P) from the other form sets)")
+    E = args.parts or sizes[0]
+    parts = part_costs(E, args.repeat)
+    print(f"cost of each part, written-out forms, {E} elements (R+K us/el, and over the first):")
+    first = next(iter(parts.values()))
+    for name, t in parts.items():
+        print(f"  {name:28s} {1e6 * t / E:7.1f}  {t / first:5.2f}")
+    write_json(args.json, {"benchmark": "assembly", "rows": rows, "exponent": {"direct": p_d, "fenicsx": p_f},
+                           "parts": {"elements": E, "residual_tangent": parts}})
     return rows
 
 

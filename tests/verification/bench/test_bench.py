@@ -39,7 +39,9 @@ def test_assembly_back_ends_assemble_the_same_residual_and_tangent():
     assert [r["elements"] for r in rows] == [96, 288]
     for r in rows:
         assert r["residual_rel_diff"] <= 2e-13 and r["tangent_rel_diff"] <= 1e-13  # measured 1.7e-14 and 8.6e-15
-        assert r["before_now_rel_diff"] <= 5e-15  # ufl.derivative forms vs written-out variations: measured 3.4e-16
+        # the forms of before issue 15 (ufl.derivative, every term) and the written-out ones with every term:
+        # measured 3.4e-16 and 0 from the scene's forms
+        assert r["vs_before_rel_diff"] <= 5e-15 and r["vs_all_terms_rel_diff"] <= 1e-15
 
 
 def test_static_solve_parallel_equals_serial_and_direct():

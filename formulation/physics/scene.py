@@ -151,6 +151,10 @@ class Analysis:
     initial: str = "rest"  # "rest" | "static" (static equilibrium under the loads at t = 0)
     rayleigh_alpha: float = 0.0  # C = alpha M + beta K0
     rayleigh_beta: float = 0.0
+    # eigenvalue analyses (kind = "modal" / "buckling")
+    modes: int = 6  # how many eigenpairs
+    about: str = "reference"  # "reference" | "static" (linearised about the static state under the scene's loads)
+    electrodes: str = "open"  # modal: "open" (sensor voltages condensed) | "short" (held at 0)
 
 
 @dataclass(frozen=True)
@@ -441,7 +445,8 @@ def parse_scene(data, path=""):
     _check_prescribed(analysis, supports["fix"])
     outputs = _outputs(data.get("outputs", {}), L, W)
     _check_stack_resolution(base, patches)
-    _check_supported_and_loaded(supports, loads, patches)
+    _check_supported_and_loaded(supports, loads, patches, analysis)
+    _check_eigen_scene(analysis, patches, loads)
     return Scene(
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(loads["point"]),
@@ -542,11 +547,12 @@ def _fix(tab, where, L, W):
 
 
 def _check_prescribed(analysis, fixes):
-    """Prescribed displacements ramp with the load factor: statics only."""
+    """Prescribed displacements ramp with the load factor: statics only (and the static state of a modal analysis
+    about it; linear buckling scales loads, not displacements)."""
     for i, f in enumerate(fixes):
-        if f.prescribed() and analysis.kind != "static":
+        if f.prescribed() and analysis.kind != "static" and not (analysis.kind == "modal" and analysis.about == "static"):
             raise SceneError(f"boundary.fix[{i}].displacement: prescribed displacements are for static analyses "
-                             "(they ramp with the load factor)")
+                             "and modal analyses about = \"static\" (they ramp with the load factor)")
 
 
 def _histories(raw):
@@ -611,6 +617,7 @@ def _line_load(tab, where, L, W):
     return LineLoad(edge, span, _vector(tab, "force", where, 3), _history_name(tab, where))
 
 
+ANALYSIS_KINDS = ("static", "dynamic", "modal", "buckling")
 #: bounds of the [analysis] integers (far above any use; a run within them ends in reasonable time)
 MAX_LOAD_STEPS, MAX_QUADRATURE, MAX_ITERATIONS, MAX_CUTBACKS = 100_000, 10, 1000, 40
 #: the most time steps a dynamic analysis may ask for (end_time / time_step)
@@ -621,7 +628,7 @@ def _analysis(an):
     """[analysis]: the Analysis (static settings, and the dynamic ones for kind = "dynamic")."""
     _check_keys(an, tuple(Analysis.__dataclass_fields__), "analysis")
     return Analysis(
-        kind=_choice(an, "kind", "analysis", ("static", "dynamic"), "static"),
+        kind=_choice(an, "kind", "analysis", ANALYSIS_KINDS, "static"),
         curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
         load_steps=_integer(an, "load_steps", "analysis", 10, maximum=MAX_LOAD_STEPS),
         quadrature=_integer(an, "quadrature", "analysis", 5, maximum=MAX_QUADRATURE),
@@ -631,6 +638,7 @@ def _analysis(an):
         max_cutbacks=_integer(an, "max_cutbacks", "analysis", 12, minimum=0, maximum=MAX_CUTBACKS),
         linear_solver=_choice(an, "linear_solver", "analysis", ("direct", "iterative"), "direct"),
         **_dynamic_settings(an),
+        **_eigen_settings(an),
     )
 
 
@@ -666,15 +674,62 @@ def _check_stack_resolution(base, patches):
                                      f"{total:g} m (laminate.base.thickness {base.thickness:g} m); the layer cannot be resolved")
 
 
-def _check_supported_and_loaded(supports, loads, patches):
-    """A static solution needs a support, and something must load the plate."""
+def _check_supported_and_loaded(supports, loads, patches, analysis):
+    """A static solution needs a support, and something must load the plate (not a modal analysis about the reference)."""
     if not any(supports[k] for k in ("clamped", "pinned", "symmetry", "fix")):
         raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
+    if analysis.kind == "modal" and analysis.about == "reference":
+        return
     loaded = loads["point"] or loads["pressure"] or loads["line"] or loads["gravity"] is not None
     if not loaded and not any(f.prescribed() for f in supports["fix"]) and not any(
             lay.role == "actuator" for p in patches for lay in p.top + p.bottom):
         raise SceneError("loads: the scene has no loads (point, pressure, line, gravity), prescribed displacements "
                          "or actuator voltages")
+
+
+def check_mode_count(analysis, free):
+    """A modal or buckling analysis asks for fewer modes than the mesh has free coordinates (each back end asks)."""
+    if analysis.kind in ("modal", "buckling") and analysis.modes > free:
+        raise SceneError(f"analysis.modes: {analysis.modes} modes asked, but the mesh has {free} free coordinates")
+
+
+def _check_eigen_scene(analysis, patches, loads):
+    """Eigenvalue analyses need a symmetric tangent (no follower pressure); linear buckling is for scenes without
+    sensor layers (their open-circuit voltages are not condensed there)."""
+    if analysis.kind not in ("modal", "buckling"):
+        return
+    for i, ld in enumerate(loads["pressure"]):
+        if ld.follower:
+            raise SceneError(f"loads.pressure[{i}].follower: a follower pressure has an unsymmetric tangent; "
+                             f"kind = \"{analysis.kind}\" needs dead loads")
+    if analysis.kind != "buckling":
+        return
+    for i, p in enumerate(patches):
+        for side in ("top", "bottom"):
+            if any(lay.role == "sensor" for lay in getattr(p, side)):
+                raise SceneError(f"patches[{i}].{side}: a sensor layer; kind = \"buckling\" takes scenes without sensors")
+
+
+EIGEN_KEYS = ("modes", "about", "electrodes")
+#: the most eigenpairs an eigenvalue analysis may ask for
+MAX_MODES = 1000
+
+
+def _eigen_settings(an):
+    """[analysis] keys of a modal or buckling analysis (modes, about; electrodes for modal only); refused elsewhere."""
+    kind = an.get("kind", "static")
+    allowed = {"modal": EIGEN_KEYS, "buckling": EIGEN_KEYS[:2]}.get(kind, ())
+    for key in EIGEN_KEYS:
+        if key in an and key not in allowed:
+            need = 'kind = "modal"' if key == "electrodes" else 'kind = "modal" or "buckling"'
+            raise SceneError(f"analysis.{key}: only for {need}")
+    if not allowed:
+        return {}
+    out = {"modes": _integer(an, "modes", "analysis", 6, maximum=MAX_MODES),
+           "about": _choice(an, "about", "analysis", ("reference", "static"), "reference")}
+    if kind == "modal":
+        out["electrodes"] = _choice(an, "electrodes", "analysis", ("open", "short"), "open")
+    return out
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
@@ -736,9 +791,9 @@ def _check_histories(analysis, patches, loads, histories, materials, base):
             raise SceneError(f"{where}: time histories need [analysis] kind = \"dynamic\"")
         if name != "constant" and name not in histories:
             raise SceneError(f"{where}: unknown history {name!r} (defined: {', '.join(histories) or 'none'})")
-    if analysis.kind == "dynamic" or loads["gravity"] is not None:
+    if analysis.kind in ("dynamic", "modal") or loads["gravity"] is not None:
         used = {base.material} | {lay.material for p in patches for lay in p.top + p.bottom}
-        why = "a dynamic analysis" if analysis.kind == "dynamic" else "loads.gravity (the weight of every layer)"
+        why = f"a {analysis.kind} analysis" if analysis.kind in ("dynamic", "modal") else "loads.gravity (the weight of every layer)"
         for name in sorted(used):
             if materials[name].density is None:
                 raise SceneError(f"materials.{name}.density: required for {why}")

@@ -16,8 +16,8 @@ discontinuous element and not value / d/dxi / d/deta sub-elements: FFCx generate
 became 4.3 MB of C that gcc -O2 had not compiled after 14 CPU minutes; this one is 0.7 MB and
 compiles in 15-30 s (verification/bench/compile.py measures it).
 
-A DG0 field with one value per sensor slot holds the sensor voltages (one per element electrode;
-P ties a patch electrode's cells to one unknown).
+With sensors, a DG0 field with one value per sensor slot holds the sensor voltages (one per element
+electrode; P ties a patch electrode's cells to one unknown); without, the space is the Adini one alone.
 
 Potential (per unit reference area, DIGEST secs. 3-6; the direct back end, verification/direct/, computes
 the same potential with its own code):
@@ -29,8 +29,10 @@ The point loads F.q are added to the assembled vectors (UFL has no point measure
 Residual and tangent are written out from the first and second variations of eps_m and kappa
 (:class:`Strains`, :func:`residual_and_tangent`) rather than taken by ufl.derivative of Pi twice
 (:func:`residual_and_tangent_ad`, kept as their reference): the same numbers to round-off, with the
-exact-curvature tangent's kernel at 4 135 scalar intermediates per quadrature point instead of
-11 071 (verification/bench/compile.py counts them, verification/bench/assembly.py times both).
+exact-curvature tangent's kernel at about 4 100 scalar intermediates per quadrature point instead of
+8 000 (11 071 with every term and a sensor slot; verification/bench/compile.py counts them,
+verification/bench/assembly.py times both).  :class:`FormContents` says which terms a scene's forms
+contain (sensor slots, actuators, B); :func:`energy_density` is the integrand of the potential.
 """
 
 from __future__ import annotations

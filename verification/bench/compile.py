@@ -79,19 +79,23 @@ def kernel_stats(source):
 
 
 def code_stats(form):
-    """{(set, rank): kernel_stats} of the product's forms ("now") and the ufl.derivative ones ("before")
-    for one curvature form (case 3b's plate: actuators, a sensor slot, B != 0), each compiled alone."""
+    """{(set, rank): kernel_stats} for one curvature form on case 3b's plate, each form compiled alone:
+    "before", ufl.derivative twice with every term and a sensor slot (the forms of before issue 15);
+    "all", the written-out variations with every term; "now", what the product compiles for case 3b
+    (no sensor slot, B = 0)."""
     from formulation.fenicsx import fem_compat as fc
     from formulation.fenicsx import ufl_plate as up
     from formulation.fenicsx.problem import PlateProblem
     from formulation.physics.scene import load_scene
 
     scene = load_scene("verification/paper/scenes/case3b.toml", {"mesh": {"nx": 6, "ny": 1}, "analysis": {"curvature": form}})
-    p = PlateProblem(scene)
-    now = up.residual_and_tangent(p.u, p.data, p.form, p.n_gauss, p.slots)
-    before = up.residual_and_tangent_ad(p.Pi, p.u)
+    full, now = PlateProblem(scene, contents=up.FormContents.full(form)), PlateProblem(scene)
+    sets = {"before": up.residual_and_tangent_ad(full.Pi, full.u),
+            "all": up.residual_and_tangent(full.u, full.data, form, full.n_gauss, full.slots),
+            "now": up.residual_and_tangent(now.u, now.data, form, now.n_gauss, now.slots, now.contents.actuators,
+                                           now.contents.coupling)}
     out = {}
-    for label, pair in (("before", before), ("now", now)):
+    for label, pair in sets.items():
         for rank, ufl_form in zip(("residual", "tangent"), pair, strict=True):
             with tempfile.TemporaryDirectory() as cache:
                 fc.compile_form(ufl_form, {"cache_dir": cache})
@@ -102,10 +106,10 @@ def code_stats(form):
 
 def print_code_stats(form, stats):
     for rank in ("residual", "tangent"):
-        b, n = stats["before", rank], stats["now", rank]
-        print(f"  {form:10s} {rank:8s}  C {b['c_kb']:6.0f} -> {n['c_kb']:5.0f} kB   intermediates/point "
-              f"{b['intermediates_per_point']:6d} -> {n['intermediates_per_point']:5d}   flops/cell "
-              f"{b['flops_per_cell']:8d} -> {n['flops_per_cell']:7d}", flush=True)
+        b, a, n = (stats[k, rank] for k in ("before", "all", "now"))
+        print(f"  {form:10s} {rank:8s}  C {b['c_kb']:4.0f} {a['c_kb']:4.0f} {n['c_kb']:4.0f} kB   intermediates/point "
+              f"{b['intermediates_per_point']:6d} {a['intermediates_per_point']:5d} {n['intermediates_per_point']:5d}"
+              f"   flops/cell {b['flops_per_cell']:7d} {a['flops_per_cell']:7d} {n['flops_per_cell']:7d}", flush=True)
 
 
 def main(argv=None):
@@ -118,7 +122,8 @@ def main(argv=None):
     forms = ["linear"] if args.quick else args.forms.split(",")
     code = {}
     if not args.no_code:
-        header("generated code per curvature form and rank, before issue 15 (ufl.derivative twice) -> now")
+        header("generated code per curvature form and rank: before issue 15 (ufl.derivative twice, every term), "
+               "written out with every term, now (case 3b's contents)")
         for form in forms:
             code[form] = code_stats(form)
             print_code_stats(form, code[form])

@@ -98,7 +98,8 @@ def mode_fields(problem, x):
     sign = problem.comm.allreduce(sign, op=MPI.SUM)
     scale = 1.0 / sign
     problem.set_state(x)
-    volt = problem.u.x.array[problem.sensor_table[:, 0]] * scale if problem.mesh.num_owned else np.zeros(0)
+    C = problem.mesh.num_owned
+    volt = problem.u.x.array[problem.sensor_table[:, 0]] * scale if problem.slots and C else np.zeros(C)
     return {"displacement": disp * scale, "sensor_voltage": volt}
 
 
@@ -131,7 +132,7 @@ class GeometricStiffness:
 
     def __init__(self, problem):
         self.problem = problem
-        _, K = up.residual_and_tangent(problem.Pi, problem.u)
+        _, K = up.residual_and_tangent_ad(problem.Pi, problem.u)
         self.v = fem.Function(problem.V, name="path_tangent")
         # dK(du, dw)[v] = d/ds K(u + s v; du, dw) at s = 0: the third variation of Pi along v
         self.form = problem._compile(ufl.derivative(K, problem.u, self.v), "tangent_derivative")

@@ -1,6 +1,7 @@
 """Benchmark: residual + tangent assembly per element, direct (Numba kernels + sparse assembly) vs FEniCSx (FFCx forms).
 
-    python -m verification.bench.assembly [--quick] [--sizes 96,1008,10080,101376] [--repeat 3] [--json FILE]
+    python -m verification.bench.assembly [--quick] [--sizes 96,1008,10080,101376] [--repeat 3] [--passes 3]
+                                          [--parts E] [--json FILE]
 
 Case 3b (two-sided actuators, B = 0, no sensors, exact curvature, 5 x 5 Gauss points) meshed nx x ny,
 at one random deformed state (the same for all).  Direct: ``System.residual`` without and with the
@@ -19,7 +20,9 @@ without the sensor slot, without B, without the actuator terms (case 3b's data; 
 last one differ, since case 3b has actuators: a cost figure only), and the product's forms compiled
 with dolfinx's default flags instead of the product's (formulation.fenicsx.problem.jit_defaults).  Also the relative difference of
 the back ends' residuals and tangents (the same unknown numbering) and of the form sets, which must be
-at round-off: the timings compare the same numbers.
+at round-off: the timings compare the same numbers.  Every variant of a table is timed in turn, best_of
+--repeat runs, over --passes rounds (the best kept): a load that changes during the run shifts all of
+them alike.
 """
 
 from __future__ import annotations
@@ -49,33 +52,45 @@ def dense(mat):
     return sp.csr_matrix((av, aj, ai), shape=mat.getSize())
 
 
-def time_forms(problem, x, lam, repeat):
-    """Best times of the problem's compiled residual and tangent alone (dolfinx assembly, serial), then
+def form_timers(problem, x, lam):
+    """Timed closures of the problem's compiled residual and tangent alone (dolfinx assembly, serial) and
     through P, and the P-mapped R (array) and K (scipy) at (x, lam)."""
     from dolfinx import fem
 
-    problem.set_state(x, lam)
-
     def vec():
+        problem.set_state(x, lam)
         with problem._b.localForm() as loc:
             loc.set(0.0)
         fem.petsc.assemble_vector(problem._b, problem.R_form)
 
     def mat():
+        problem.set_state(x, lam)
         problem._A.zeroEntries()
         fem.petsc.assemble_matrix(problem._A, problem.K_form)
         problem._A.assemble()
 
+    R, K = problem.new_residual_vector(), problem.tangent(x, lam)
+    timers = {"residual": vec, "tangent": mat, "residual_via_P": lambda: problem.residual(x, lam, R),
+              "tangent_via_P": lambda: problem.tangent(x, lam, K)}
     vec(), mat()
-    t_r, _, n_r = best_of(vec, repeat)
-    t_k, _, n_k = best_of(mat, repeat)
-    R = problem.new_residual_vector()
-    t_pr, _, _ = best_of(lambda: problem.residual(x, lam, R), repeat)
-    K = problem.tangent(x, lam)
-    t_pk, _, _ = best_of(lambda: problem.tangent(x, lam, K), repeat)
-    times = {"residual": t_r, "tangent": t_k, "residual_tangent": t_r + t_k, "residual_via_P": t_pr,
-             "tangent_via_P": t_pk, "runs": min(n_r, n_k)}
-    return times, R.getArray(readonly=True).copy(), dense(K)
+    return timers, problem.residual(x, lam, R).getArray(readonly=True).copy(), dense(problem.tangent(x, lam))
+
+
+def interleaved(timers, repeat, passes):
+    """{name: best seconds} of timed closures, best_of each in turn over ``passes`` rounds, so that a
+    changing machine load shifts all of them alike (the figures are compared as ratios)."""
+    best = {k: float("inf") for k in timers}
+    for _ in range(passes):
+        for k, fn in timers.items():
+            best[k] = min(best[k], best_of(fn, repeat)[0])
+    return best
+
+
+def split_times(best, prefix):
+    """The times of one form set from the interleaved ones, with R + K."""
+    out = {k[len(prefix):]: v for k, v in best.items() if k.startswith(prefix)}
+    out["residual_tangent"] = out["residual"] + out["tangent"]
+    return out
 
 
 #: dolfinx's own C flags of JIT-compiled forms (the product adds -march=native: problem.jit_defaults)
@@ -100,7 +115,7 @@ def rel_diff(a, b):
     return max(float(np.abs(a[0] - b[0]).max() / np.abs(b[0]).max()), float(abs(a[1] - b[1]).max() / abs(b[1]).max()))
 
 
-def measure(E, repeat, lam=1.0, with_before=True):
+def measure(E, repeat, passes, lam=1.0, with_before=True):
     from formulation.fenicsx import ufl_plate as up
     from formulation.physics.scene import load_scene
     from verification.crosscheck import direct_index
@@ -113,20 +128,23 @@ def measure(E, repeat, lam=1.0, with_before=True):
     system = System(model, reduced=False)  # the full numbering: every coordinate, as FEniCSx numbers them
     u = state(system)
     u[model.fixed] = model.q0[model.fixed]
-    system.residual(u, lam)  # Numba compile / warm-up
-    t_dr, (Rd, _), n1 = best_of(lambda: system.residual(u, lam, tangent=False), repeat)
-    t_drk, (_, Kd), n2 = best_of(lambda: system.residual(u, lam), repeat)
-
+    Rd, Kd = system.residual(u, lam)  # Numba compile / warm-up, and the numbers compared
+    timers = {"direct:residual": lambda: system.residual(u, lam, tangent=False),
+              "direct:residual_tangent": lambda: system.residual(u, lam)}
     problem = problem_with(scene, None)
     index, free = direct_index(problem, model)
     x = problem.new_residual_vector()
     x.setArray(u[index])
-    now, Rf, Kf = time_forms(problem, x, lam, repeat)
     full = up.FormContents.full(problem.form)
-    sets = {"all": problem_with(scene, full)}
+    sets = {"now": problem, "all": problem_with(scene, full)}
     if with_before:
         sets["before"] = problem_with(scene, full, ad=True, jit_options=DOLFINX_FLAGS)
-    timed = {name: time_forms(p, x, lam, repeat) for name, p in sets.items()}
+    values = {}
+    for name, p in sets.items():
+        fns, *values[name] = form_timers(p, x, lam)
+        timers.update({f"{name}:{k}": fn for k, fn in fns.items()})
+    best = interleaved(timers, repeat, passes)
+    Rf, Kf = values["now"]
     # agreement on the free unknowns (serial: the PETSc vector / matrix is the whole system)
     k = index[free]
     r, Rd = Rf[free], Rd[k]
@@ -137,17 +155,17 @@ def measure(E, repeat, lam=1.0, with_before=True):
     floor = tangent_floor(Kd, u[k], k < model.num_q)
     nan = {"residual": np.nan, "tangent": np.nan, "residual_tangent": np.nan}
     return {"elements": E, "grid": [nx, ny], "unknowns": system.size, "contents": str(problem.contents),
-            "direct": {"residual": t_dr, "residual_tangent": t_drk},
-            "fenicsx": now, "fenicsx_all_terms": timed["all"][0],
-            "fenicsx_before": timed["before"][0] if with_before else nan,
-            "vs_all_terms_rel_diff": rel_diff((Rf, Kf), timed["all"][1:]),
-            "vs_before_rel_diff": rel_diff((Rf, Kf), timed["before"][1:]) if with_before else np.nan,
+            "direct": {"residual": best["direct:residual"], "residual_tangent": best["direct:residual_tangent"]},
+            "fenicsx": split_times(best, "now:"), "fenicsx_all_terms": split_times(best, "all:"),
+            "fenicsx_before": split_times(best, "before:") if with_before else nan,
+            "vs_all_terms_rel_diff": rel_diff((Rf, Kf), values["all"]),
+            "vs_before_rel_diff": rel_diff((Rf, Kf), values["before"]) if with_before else np.nan,
             "residual_rel_diff": float(np.linalg.norm(r - Rd) / np.linalg.norm(Rd)),
             "tangent_rel_diff": float(dK), "residual_diff_over_roundoff": float(np.abs(r - Rd).max() / floor),
-            "runs": min(n1, n2, now["runs"])}
+            "repeat": repeat, "passes": passes}
 
 
-def part_costs(E, repeat, lam=1.0):
+def part_costs(E, repeat, passes, lam=1.0):
     """R+K seconds of the written-out forms on case 3b's mesh with every term, then leaving out one part
     after the other (sensor slot, B, actuator terms)."""
     from formulation.fenicsx import ufl_plate as up
@@ -161,13 +179,15 @@ def part_costs(E, repeat, lam=1.0):
                 "no sensor slot, no B": (up.FormContents(form, 0, True, False), None),
                 "no piezo terms, no B": (up.FormContents(form, 0, False, False), None),
                 "no sensor slot, no B, -O2": (up.FormContents(form, 0, True, False), DOLFINX_FLAGS)}
-    out = {}
+    timers = {}
     for name, (contents, jit) in variants.items():
         p = problem_with(scene, contents, jit_options=jit)
         x = p.initial()
         x.setArray(x.getArray() + 1e-3 * np.random.default_rng(0).standard_normal(x.getLocalSize()))
-        out[name] = time_forms(p, x, lam, repeat)[0]["residual_tangent"]
-    return out
+        fns = form_timers(p, x, lam)[0]
+        timers[f"{name}:residual"], timers[f"{name}:tangent"] = fns["residual"], fns["tangent"]
+    best = interleaved(timers, repeat, passes)
+    return {name: split_times(best, f"{name}:")["residual_tangent"] for name in variants}
 
 
 def print_row(r):
@@ -184,7 +204,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m verification.bench.assembly", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="96 and 288 elements")
     ap.add_argument("--sizes", default="96,1008,10080,101376")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3, help="best_of runs per pass")
+    ap.add_argument("--passes", type=int, default=3, help="rounds over all timed variants, interleaved")
     ap.add_argument("--no-before", action="store_true", help="skip the ufl.derivative forms of before issue 15")
     ap.add_argument("--parts", type=int, default=None, metavar="E", help="mesh of the part-cost table (default: the first size)")
     ap.add_argument("--json", default=None)
@@ -197,7 +218,7 @@ def main(argv=None):
           f"{'floor':>5} {'vs all':>8} {'vs bef':>8}", flush=True)
     rows = []
     for E in sizes:
-        rows.append(measure(E, args.repeat, with_before=not args.no_before))
+        rows.append(measure(E, args.repeat, args.passes, with_before=not args.no_before))
         print_row(rows[-1])
     Es = [r["elements"] for r in rows]
     p_d = fitted_exponent(Es, [r["direct"]["residual_tangent"] for r in rows])
@@ -208,7 +229,7 @@ def main(argv=None):
           "residual's round-off level in absolute coordinates; vs all, vs bef: largest relative difference of "
           "R and K (through P) from the other form sets)")
     E = args.parts or sizes[0]
-    parts = part_costs(E, args.repeat)
+    parts = part_costs(E, args.repeat, args.passes)
     print(f"cost of each part, written-out forms, {E} elements (R+K us/el, and over the first):")
     first = next(iter(parts.values()))
     for name, t in parts.items():

@@ -35,7 +35,7 @@ def test_compare_backends_agree():
 
 
 def test_assembly_back_ends_assemble_the_same_residual_and_tangent():
-    rows = assembly.main(["--quick", "--repeat", "1"])
+    rows = assembly.main(["--quick", "--repeat", "1", "--passes", "1"])
     assert [r["elements"] for r in rows] == [96, 288]
     for r in rows:
         assert r["residual_rel_diff"] <= 2e-13 and r["tangent_rel_diff"] <= 1e-13  # measured 1.7e-14 and 8.6e-15

@@ -11,12 +11,19 @@
   central finite difference of the residual, in both back ends.
 """
 
+import json
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
 
 from formulation.physics.scene import parse_scene
 from tests.backends import BACKENDS, PlateProblem, point_uz, run, static_state
+from tests.cli_runner import run_cli
+from tests.toml_text import dumps
 from verification.analytic import load_cases as lc
 from verification.analytic.references import elastica_tip
 from verification.checks import elastica_scene
@@ -48,6 +55,10 @@ AGREEMENT = {
     "fix-prescribed": strip({}, {"clamped": ["x=0"], "fix": [
         {"edge": "x=L", "components": ["uz", "ux"], "displacement": [0.2, -0.05]},
         {"at": [0.5, 0.4], "components": ["uy"], "displacement": [0.01]}]}),
+    "gmsh-graded": strip({"pressure": [{"value": 1500.0, "x": [0.3, 0.7], "follower": True}, {"value": 500.0, "y": [0.2, 0.4]}],
+                          "line": [{"edge": "x=L", "force": [0.0, 0.0, 30.0], "span": [0.1, 0.3]}]},
+                         {"clamped": ["x=0"], "fix": [{"at": [0.6, 0.1], "components": ["uy"], "displacement": [0.01]}]},
+                         extra={"mesh": {"mesher": "gmsh", "size": 0.2, "grading": [0.5, 2.0]}}),
     "symmetry-follower": strip({"pressure": [{"value": 500.0, "follower": True}]},
                                {"fix": [{"edge": "x=0", "components": ["uz"]}], "symmetry": ["x=L", "y=W"]}),
 }
@@ -56,7 +67,7 @@ AGREEMENT = {
 @fenicsx_only
 @pytest.mark.parametrize("case", sorted(AGREEMENT))
 def test_backends_agree_on_each_new_load_and_support(case):
-    """Every nodal coordinate q - q0 of the two back ends, relative to its largest: measured 2e-14 to 2e-13."""
+    """Every nodal coordinate q - q0 of the two back ends, relative to its largest: measured 2e-14 to 2.1e-13."""
     sc = AGREEMENT[case]
     xd, dd, _ = static_state(sc, "direct")
     xf, df, _ = static_state(sc, "fenicsx")
@@ -68,7 +79,7 @@ def test_backends_agree_on_each_new_load_and_support(case):
 @fenicsx_only
 def test_backends_agree_on_a_dynamic_scene_with_histories():
     """Gravity ramped in, a harmonic follower pressure and a line load stepped on: the tip history of the two
-    back ends to 1e-8 of its largest value (measured 5e-12)."""
+    back ends to 1e-8 of its largest value (measured 1.0e-12)."""
     sc = strip({"gravity": [0.0, 0.0, -9.81], "gravity_history": "ramp",
                 "pressure": [{"value": 300.0, "follower": True, "history": "wave"}],
                 "line": [{"edge": "x=L", "force": [0.0, 0.0, 20.0], "history": "on"}]},
@@ -128,13 +139,13 @@ def test_cantilever_under_its_own_weight(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_prescribed_tip_displacement_bends_the_cantilever_cubic(backend):
     """A strip clamped at x = 0 with u_z = d prescribed on x = L (a tip force's cubic, in the element span):
-    w(L/2) = 5 d / 16, measured 2e-7 relative (d / L = 1e-3: the nonlinearity); u_z = d exactly on the edge."""
+    w(L/2) = 5 d / 16, measured 1.8e-8 relative (d / L = 1e-3: the nonlinearity); u_z = d exactly on the edge."""
     d = 1e-3
     sc = strip({}, {"clamped": ["x=0"], "fix": [{"edge": "x=L", "components": ["uz"], "displacement": [d]}]}, ny=1, steps=1,
                extra={"materials": {"s": {"youngs_modulus": 2e9, "poisson_ratio": 0.0}},
                       "outputs": {"points": [{"name": "mid", "at": [0.5, 0.2]}, {"name": "tip", "at": [1.0, 0.2]}]}})
     res = run(sc, backend)
-    assert point_uz(res, "mid") == pytest.approx(5 * d / 16, rel=2e-6)
+    assert point_uz(res, "mid") == pytest.approx(5 * d / 16, rel=2e-7)
     assert point_uz(res, "tip") == pytest.approx(d, rel=1e-12)
 
 
@@ -142,7 +153,7 @@ def test_prescribed_tip_displacement_bends_the_cantilever_cubic(backend):
 def test_end_line_force_equals_the_point_force_elastica(backend):
     """PL^2/EI = 5 on 16 elements: the line force P / b on x = L gives the tip of the corner point forces P / 2
     to 6e-6 (measured 6.0e-7: the line force's slope loads, +-f b^2 / 12 on r_y,z, bow the edge a little), and
-    the elastica to 4e-3, as the point forces do (measured 3.6e-4)."""
+    the elastica to 4e-3 (measured 5.3e-4)."""
     point = elastica_scene(5.0, 16)
     line = lc.line_elastica(point)
     wp, wl = (point_uz(run(sc, backend), "tip") for sc in (point, line))
@@ -155,13 +166,13 @@ def test_end_line_force_equals_the_point_force_elastica(backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_follower_differs_from_dead_at_large_deflection(backend):
     """The clamped strip under 2 kPa: a follower pressure turns with the tip (it also pulls it back, u_x), so
-    its tip deflection differs from the dead load's by 17 % (measured); at 2 Pa (small deflection) by 2e-5."""
+    its tip deflection differs from the dead load's by 17 % (measured); at 2 Pa (small deflection) by 1.1e-6."""
     tips = {}
     for q in (2.0, 2000.0):
         for follower in (False, True):
             tips[q, follower] = point_uz(run(strip({"pressure": [{"value": q, "follower": follower}]}), backend), "tip")
     assert abs(tips[2000.0, True] / tips[2000.0, False] - 1.0) > 0.1
-    assert tips[2.0, True] == pytest.approx(tips[2.0, False], rel=1e-4)
+    assert tips[2.0, True] == pytest.approx(tips[2.0, False], rel=1e-5)
 
 
 def _fd_check(residual, tangent, u, du, eps):
@@ -235,3 +246,63 @@ def test_follower_tangent_is_the_derivative_of_the_residual_fenicsx():
 
     err, asym = _fd_check(residual, tangent, base, du, 1e-4)
     assert err <= 3e-12 and asym > 0.1
+
+
+@fenicsx_only
+def test_follower_newton_iterations_match_between_back_ends():
+    """Both back ends solve the follower scene with its exact (unsymmetric) tangent and LU: the same Newton
+    iterations per load step (measured [9, 11, 9, 8]; MUMPS LDL^T on that tangent fails at lam = 0.41)."""
+    sc = AGREEMENT["follower-pressure"]
+    its = {be: [s["newton_iterations"] for s in run(sc, be)["steps"]] for be in ("direct", "fenicsx")}
+    assert its["direct"] == its["fenicsx"] and max(its["direct"]) <= 12
+
+
+def test_check_lists_every_load_and_support(tmp_path):
+    """``ancf-plate check``: one line per [[boundary.fix]], pressure, line load and the gravity, with the scene's
+    numbers (and the symmetry planes on the supports line)."""
+    data = dict(strip({"gravity": [0.0, 0.0, -9.81]}).raw, boundary={"clamped": ["x=0"], "symmetry": ["y=W"], "fix": [
+        {"edge": "x=L", "components": ["uz"], "displacement": [0.05]}, {"at": [0.5, 0.0], "components": ["uy"]}]},
+        loads={"gravity": [0.0, 0.0, -9.81], "pressure": [{"value": 500.0, "x": [0.5, 1.0], "follower": True}],
+               "line": [{"edge": "y=0", "span": [0.25, 0.75], "force": [0.0, 0.0, 10.0]}]})
+    path = tmp_path / "scene.toml"
+    path.write_text(dumps(data))
+    done = run_cli(["check", path])
+    assert done.code == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert "symmetry planes ['y=W']" in next(ln for ln in lines if "supports:" in ln)
+    fixes = [ln for ln in lines if "support fix" in ln]
+    assert len(fixes) == 2 and "['uz'] on edge x=L" in fixes[0] and "prescribed [0.05] m" in fixes[0]
+    assert "['uy'] on node at [0.5, 0.0]" in fixes[1]
+    assert [ln.split()[:3] for ln in lines if "pressure" in ln and "Pa" in ln] == [["pressure", "500", "Pa"]]
+    assert any("line load [0.0, 0.0, 10.0] N/m on edge y=0, span [0.25, 0.75]" in ln for ln in lines)
+    assert any("gravity [0.0, 0.0, -9.81] m/s^2" in ln for ln in lines)
+
+
+def _all_loads_scene():
+    """Every new load and support at once on an 8 x 4 mesh (the two ranks both hold loaded and supported cells)."""
+    return dict(strip({"gravity": [0.0, 0.0, -9.81]}).raw, mesh={"nx": 8, "ny": 4},
+                boundary={"clamped": ["x=0"], "symmetry": ["y=W"], "fix": [
+                    {"edge": "x=L", "components": ["uz"], "displacement": [0.1]}, {"at": [0.5, 0.0], "components": ["uy"]}]},
+                loads={"gravity": [0.0, 0.0, -9.81], "pressure": [{"value": 500.0, "x": [0.5, 1.0], "follower": True},
+                                                                   {"value": -300.0, "y": [0.0, 0.2]}],
+                       "line": [{"edge": "y=0", "span": [0.25, 0.75], "force": [0.0, 5.0, 10.0]}]})
+
+
+@fenicsx_only
+def test_two_ranks_give_the_serial_answer_with_every_new_load(tmp_path):
+    """``mpirun -n 2 ancf-plate run``: the output point and the Newton iterations of the serial run (to 1e-8;
+    measured 1e-15)."""
+    from tests.formulation.fenicsx.test_fenicsx_mpi import mpirun_command  # here: that module skips itself without dolfinx
+
+    path = tmp_path / "scene.toml"
+    path.write_text(dumps(_all_loads_scene()))
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run(mpirun_command(2) + [sys.executable, "-m", "formulation.cli", "run", str(path), "--quiet", "--out",
+                                               str(tmp_path / "out")], capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    par = json.loads((tmp_path / "out" / "result.json").read_text())
+    ser = run(parse_scene(_all_loads_scene()), "fenicsx")
+    assert min(par["mpi"]["cells_per_rank"]) > 0
+    assert par["solver"]["newton_iterations"] == ser["solver"]["newton_iterations"]
+    a, b = (np.array(r["steps"][-1]["points"][0]["displacement"]) for r in (ser, par))
+    assert np.abs(a).max() > 0.05 and np.abs(b - a).max() <= 1e-8 * np.abs(a).max()

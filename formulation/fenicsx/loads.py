@@ -77,7 +77,7 @@ class DeadLoads:
         self.body = fem.Function(V3, name="body_force")
         self.edge_force = {edge: fem.Function(V3, name=f"line_force_{EDGE_TAG[edge]}") for edge in EDGES}
         self.sides, tags = edge_facets(p.scene, dm, p.mesh.num_owned)
-        r_v, _ = ufl.split(ufl.TestFunction(p.V))
+        r_v, _ = up.position(ufl.TestFunction(p.V))
         ds = ufl.Measure("ds", domain=dm, subdomain_data=tags, metadata={"quadrature_degree": 4})
         # F(v) = int b . v_r dA + sum_edges int t_edge . v_r ds      (b = p e_z + rho_A g per cell)
         form = ufl.dot(self.body, r_v) * up.gauss_measure(dm, p.n_gauss)
@@ -136,7 +136,7 @@ class DeadLoads:
 def follower_residual(u, pressure, lam, n_gauss):
     """R_f(v) = - int lam p (r_x x r_y) . v_r dA: the follower pressures' virtual work (p a DG0 field)."""
     r, _ = up.position(u)
-    r_v, _ = ufl.split(ufl.TestFunction(u.function_space))
+    r_v, _ = up.position(ufl.TestFunction(u.function_space))
     n = ufl.cross(r.dx(0), r.dx(1))
     # R_f(v) = - int lam p n . v_r dA,   n = r_x x r_y
     return -lam * pressure * ufl.dot(n, r_v) * up.gauss_measure(u.function_space.mesh, n_gauss)

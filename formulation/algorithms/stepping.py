@@ -9,7 +9,7 @@ the smallest step the cut-backs of one nominal step reach.  Successes between fa
 otherwise shrink it without bound (the cut-back count restarts after every converged step); a
 step that fails at the floor ends the solve.  The Newton solve itself is the back end's (its own loop,
 or PETSc SNES), given as a "solve at load factor" callable that uses the shared
-:class:`formulation.algorithms.newton.StopTest`.
+:class:`formulation.algorithms.newton.StopTest` and, for when to factor, :class:`TangentReuse`.
 """
 
 from __future__ import annotations
@@ -36,10 +36,63 @@ class LoadSteppingRun:
     iterations: list = field(default_factory=list)  # Newton iterations of every converged step
     cutbacks: int = 0
     line_searches: int = 0  # Newton steps shortened by formulation.algorithms.linesearch
+    factorizations: int = 0  # tangents assembled and factored (TangentReuse)
     converged: bool = False
     final_residual: float = float("nan")
     message: str = ""
     timing: dict = field(default_factory=lambda: {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0})
+
+
+#: modified Newton in statics: while updates from the kept factorization shrink the energy norm |du.R|
+#: to at most REUSE_CONTRACTION times the previous update's, the next iteration keeps it too
+REUSE_CONTRACTION = 1e-2
+
+
+class TangentReuse:
+    """When a static Newton iteration assembles and factors the tangent at its iterate (a full Newton
+    update, "fresh") and when it solves with the kept factorization (modified Newton); the one policy
+    of both back ends.
+
+    Once Newton converges (the last update shrank the energy norm |du.R| to at most
+    REUSE_CONTRACTION times the one before it), an iteration tries the kept factorization.  Its
+    update is rejected when its |du.R| is larger than the previous update's (not applied, no stop
+    test: the iteration is spent; the next one, at the same iterate, factors anew), taken otherwise;
+    when it shrank |du.R| less than REUSE_CONTRACTION times, the next iteration factors anew
+    (convergence slows).  Every solve's first two iterations factor, so do those in the second half
+    of the iteration limit.  (Case 3b: the kept factorization gives the fresh update's |du.R| to a
+    few per cent, where Newton itself contracts only 20-50 times; case 1's roll-up: kept updates
+    from an iterate one large update away blew |du.R| up 1e8 times: rejected.)  Only a fresh update
+    is exact for the stop test's round-off clause (formulation.algorithms.newton.StopTest).
+    ``enabled=False``: full Newton.
+
+    Per iteration: :meth:`fresh` before the linear solve, :meth:`accept` with the update's |du.R|
+    after it; :meth:`start` before each load step's Newton solve (``max_iterations``: its limit).
+    """
+
+    def __init__(self, enabled=True, contraction=REUSE_CONTRACTION):
+        self.enabled, self.contraction = enabled, contraction
+        self.exact = True
+        self.start()
+
+    def start(self, max_iterations=25):
+        """A new Newton solve: its first iterations factor anew."""
+        self.previous, self.converging = None, False
+        self.iterations, self.limit = 0, max_iterations
+
+    def fresh(self):
+        """Whether this iteration assembles and factors the tangent (True) or tries the kept factorization."""
+        self.iterations += 1
+        self.exact = not (self.enabled and self.converging) or 2 * self.iterations > self.limit
+        return self.exact
+
+    def accept(self, energy):
+        """Whether this iteration's update (energy norm |du.R| = energy) is taken; a rejected one is not applied."""
+        if not self.exact and not energy <= self.previous:
+            self.converging = False
+            return False
+        self.converging = self.previous is not None and energy <= self.contraction * self.previous
+        self.previous = energy
+        return True
 
 
 def secant_predictor(history, target, u):

@@ -10,6 +10,10 @@ the shared stop test (formulation.algorithms.newton.StopTest) installed as SNES'
 energy norm, so both back ends stop at the same iterate.  The same callback applies the shared line
 search on the potential (formulation.algorithms.linesearch) to a step that is not the last: when the
 full step blows the potential up, SNES's iterate and residual are replaced by the shortened step's.
+The tangent is assembled (and so refactored) only when the shared
+formulation.algorithms.stepping.TangentReuse says so (modified Newton otherwise: the Jacobian
+callback leaves the matrix unchanged, so PETSc keeps its factorization); an update from the kept
+factorization that it rejects is undone in the convergence test.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from petsc4py import PETSc
 
 from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
-from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
+from formulation.algorithms.stepping import LoadSteppingRun, SolveError, TangentReuse, step_loads
 from formulation.physics.scene import SceneError
 
 REASON = PETSc.SNES.ConvergedReason
@@ -64,17 +68,30 @@ LINEAR_SOLVERS = ("direct", "iterative")
 FACTOR_PCS = ("lu", "cholesky")
 
 
-def linear_options(comm, kind="direct"):
+#: MUMPS's fill-reducing ordering, ICNTL(7) = 4 (PORD, also MUMPS's own choice here), set explicitly:
+#: measured against AMF (2), AMD (0), QAMD (6) and PT-SCOTCH (ICNTL(28) = 2, ICNTL(29) = 1) on the
+#: case 3b tangents of both back ends, 2 808 to 167 616 unknowns, 1 and 2 ranks
+#: (verification/bench/orderings.py, reports/bench/orderings.txt): the same fill within 10 %, no
+#: faster numeric factorization (AMF 1.06x, AMD 1.37x PORD's time at 167 616 unknowns); this MUMPS
+#: (Debian 12, 5.5) has no METIS / SCOTCH / PT-SCOTCH (3 and 5 fall back to PORD, 28 = 2 is refused)
+MUMPS_ORDERING = 4
+
+
+def linear_options(comm, kind="direct", symmetric=True):
     """KSP/PC options of a linear-solver choice: "direct" (MUMPS LDL^T where PETSc has MUMPS, else
     SuperLU_dist LU, else PETSc's own LU) or "iterative" (:data:`ITERATIVE`).
 
     LDL^T ("cholesky" in PETSc; MUMPS's symmetric-indefinite mode, so sensor scenes are fine): every
     operator here is symmetric (the Hessian of Pi, or M / (beta h^2) + gamma / (beta h) C + K), and it
-    is cheaper than LU (linear solves 18% faster on case 3b 48 x 24, the same answer to 2.4e-12)."""
+    is cheaper than LU (linear solves 18% faster on case 3b 48 x 24, the same answer to 2.4e-12).
+    ``symmetric=False`` (a non-symmetric tangent, e.g. a follower load) asks for LU instead."""
     if kind == "direct":
         solver = default_linear_solver(comm)
-        return {"ksp_type": "preonly", "pc_type": "cholesky" if solver == "mumps" else "lu",
+        opts = {"ksp_type": "preonly", "pc_type": "cholesky" if solver == "mumps" and symmetric else "lu",
                 "pc_factor_mat_solver_type": solver}
+        if solver == "mumps":
+            opts["mat_mumps_icntl_7"] = MUMPS_ORDERING
+        return opts
     if kind == "iterative":
         return dict(ITERATIVE)
     raise ValueError(f"linear solver: expected one of {', '.join(LINEAR_SOLVERS)}, got {kind!r}")
@@ -96,6 +113,7 @@ def snes_options(comm, settings, petsc_options=None):
         user[key] = val
     if str(user.get("pc_type", opts["pc_type"])) not in FACTOR_PCS and "pc_factor_mat_solver_type" not in user:
         opts.pop("pc_factor_mat_solver_type", None)
+        opts.pop("mat_mumps_icntl_7", None)
     opts.update(user)
     return opts
 
@@ -186,6 +204,8 @@ class NewtonSolver:
         comm = problem.comm
         self.lam = 0.0
         self.stop = StopTest(settings.tolerance)
+        self.reuse = TangentReuse()  # formulation.algorithms.stepping: when to assemble and factor
+        self.factorizations = 0
         self.search = linesearch.applies(problem.num_phi)  # formulation.algorithms.linesearch
         self.pi, self.line_searches = None, 0
         self.calls = 0.0  # seconds in residual/tangent callbacks
@@ -220,9 +240,20 @@ class NewtonSolver:
         self.calls += time.perf_counter() - t0
 
     def _tangent(self, snes, x, J, P):
+        """The tangent at x when the shared TangentReuse says so; else J is left as it is, so its
+        factorization is kept (PETSc refactors only a matrix whose values changed)."""
+        if not self.reuse.fresh():
+            return
         t0 = time.perf_counter()
         self.problem.tangent(x, self.lam, J)
+        self.factorizations += 1
         self.calls += time.perf_counter() - t0
+
+    def _reject(self, snes):
+        """Undo SNES's last update (x = x_prev - Y: x_prev = x + Y) and evaluate the residual there again."""
+        x = snes.getSolution()
+        x.axpy(1.0, snes.getSolutionUpdate())
+        self._residual(snes, x, self.F)
 
     def _roundoff_floor(self, snes):
         """The shared round-off floor (formulation.algorithms.newton.roundoff_floor) at the iterate before
@@ -238,16 +269,24 @@ class NewtonSolver:
             if not np.isfinite(fnorm):
                 return REASON.DIVERGED_FNORM_NAN
             return REASON.CONVERGED_FNORM_ABS if fnorm == 0.0 else REASON.ITERATING
-        if not np.isfinite(fnorm) and not self.search:
-            return REASON.DIVERGED_FNORM_NAN
         energy = abs(snes.getSolutionUpdate().dot(self.R_prev))
         if not np.isfinite(energy):
             return REASON.DIVERGED_FNORM_NAN
         rnorm = self.R_prev.norm()  # collective: on every rank, logged on rank 0
+        max_it = REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
+        if not self.reuse.accept(energy):
+            if self.log:
+                self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e} from the kept factorization: "
+                         "too little contraction, not taken")
+            self._reject(snes)
+            return max_it
+        if not np.isfinite(fnorm) and not self.search:
+            return REASON.DIVERGED_FNORM_NAN
         if self.log:
-            self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
+            self.log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}"
+                     + ("" if self.reuse.exact else "  (kept factorization)"))
         rmax = self.R_prev.norm(PETSc.NormType.NORM_INFINITY)
-        if self.stop.converged(energy, rmax, lambda: self._roundoff_floor(snes)):
+        if self.stop.converged(energy, rmax, lambda: self._roundoff_floor(snes), exact=self.reuse.exact):
             return REASON.CONVERGED_FNORM_RELATIVE
         if self.search:
             fnorm = self._line_search(snes, fnorm)
@@ -255,7 +294,7 @@ class NewtonSolver:
                 return REASON.DIVERGED_FNORM_NAN
         if fnorm == 0.0:  # the direct back end stops at the next iteration's start, counting this one
             return REASON.CONVERGED_FNORM_ABS
-        return REASON.DIVERGED_MAX_IT if it >= snes.getTolerances()[3] else REASON.ITERATING
+        return max_it
 
     def _energy(self, x):
         t0 = time.perf_counter()
@@ -297,6 +336,7 @@ class NewtonSolver:
         """Newton at load factor lam from x (updated in place): (iterations, |R|) or raises FloatingPointError.
         The caller starts ``stop`` (formulation.algorithms.stepping.step_loads does)."""
         self.lam = lam
+        self.reuse.start(self.settings.max_iterations)
         t0, c0 = time.perf_counter(), self.calls
         try:
             self.snes.solve(None, x)
@@ -342,7 +382,7 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
             its, rnorm = newton.solve(x, lam)
         finally:
             res.timing["linear_solve"] += newton.linear_time
-            res.line_searches = newton.line_searches
+            res.line_searches, res.factorizations = newton.line_searches, newton.factorizations
         return x.getArray().copy(), its, rnorm
 
     def on_step(lam, u, its, rnorm):

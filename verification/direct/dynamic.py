@@ -7,7 +7,9 @@ optional Rayleigh damping (K0 the tangent in the reference state), Pi includes t
 of the forces F(t) and the actuator voltages V(t) (histories, :mod:`formulation.physics.histories`).
 The time integration (Chung-Hulbert parameters, modified Newton, step control, outputs, work) is
 formulation.algorithms.generalized_alpha, shared with the FEniCSx back end; here are this back
-end's assembly and linear algebra for it (:class:`DirectDynamics`: SciPy sparse matrices, SuperLU).
+end's assembly and linear algebra for it (:class:`DirectDynamics`: SciPy sparse matrices on the
+assembler's one pattern, so K_eff = k K + m M + c C is a sum of their data arrays; MUMPS LDL^T, the
+static solver's, where PETSc has it, else SuperLU).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import scipy.sparse.linalg as spla
 
 from formulation.algorithms.generalized_alpha import DynamicError, DynamicRun, integrate
 from verification.direct.model import System, build_model, element_kernels, element_mass, strain_energy
+from verification.direct.static import MumpsLDLT, mumps_available
 
 __all__ = ["DirectDynamics", "DynamicError", "DynamicResult", "Loads", "energies", "solve_dynamic"]
 
@@ -34,15 +37,30 @@ class DynamicResult(DynamicRun):
 
 
 class Loads:
-    """External forces and actuator resultants at time t, from the scene's histories."""
+    """External forces and actuator resultants at time t, from the scene's histories.
+
+    The last time's values are kept: Newton evaluates every residual of a time step at one time
+    t_{n+1-af} (the sums cost a third of a residual of case 4's 96 elements)."""
 
     def __init__(self, scene, model):
         self.scene, self.model = scene, model
+        self._last = {}  # kind -> (t, values)
+
+    def _at(self, kind, t, fn):
+        if kind not in self._last or self._last[kind][0] != t:
+            self._last[kind] = (t, fn(t))
+        return self._last[kind][1]
 
     def forces(self, t):
-        return sum((self.scene.history(h)(t) * f for h, f in self.model.load_groups.items()), np.zeros(self.model.num_q))
+        return self._at("forces", t, self._forces)
 
     def actuators(self, t):
+        return self._at("actuators", t, self._actuators)
+
+    def _forces(self, t):
+        return sum((self.scene.history(h)(t) * f for h, f in self.model.load_groups.items()), np.zeros(self.model.num_q))
+
+    def _actuators(self, t):
         E = self.model.mesh.num_elements
         n, m, w = np.zeros((E, 3)), np.zeros((E, 3)), np.zeros(E)
         for h, (nh, mh, wh) in self.model.actuator_groups.items():
@@ -71,16 +89,19 @@ class DirectDynamics:
         self.system, self.loads = system, Loads(scene, model)
         self.nf, self.num_phi = system.nf, model.num_phi
         self.q_mask = system.q_mask
-        # mass (zero rows for the voltages, which have no inertia) and Rayleigh damping
-        self.M = system.matrix(element_mass(model)).tocsr()
+        # mass (zero rows for the voltages, which have no inertia) and Rayleigh damping, on the
+        # assembler's pattern (every matrix of this system has its indptr / indices)
+        self.M = system.matrix(element_mass(model))
         self.C = None
         if an.rayleigh_alpha or an.rayleigh_beta:
-            K0 = system.residual(system.initial(), 0.0)[1].tolil()
-            K0[self.nf:, :] = 0.0
-            K0[:, self.nf:] = 0.0
-            self.C = (an.rayleigh_alpha * self.M + an.rayleigh_beta * K0.tocsr()).tocsr()
+            K0 = system.residual(system.initial(), 0.0)[1]
+            K0.data[np.repeat(np.arange(system.size), np.diff(K0.indptr)) >= self.nf] = 0.0  # voltage rows
+            K0.data[K0.indices >= self.nf] = 0.0  # voltage columns
+            self.C = sp.csr_matrix((an.rayleigh_alpha * self.M.data + an.rayleigh_beta * K0.data, K0.indices, K0.indptr),
+                                   shape=K0.shape)
             self.damped = True
         self.K = self.lu = None
+        self.mumps = MumpsLDLT() if mumps_available() else None
 
     # one process: the reductions are the values themselves
     def sum(self, value):
@@ -93,18 +114,26 @@ class DirectDynamics:
         """dPi/du (u; t) - F(t); with ``tangent`` (k, m, c) also K_eff = k K + m M + c C, kept for factor()."""
         R, K = self.system.residual(u, 1.0, tangent=tangent is not None, act=self.loads.actuators(t), f_ext=self.loads.forces(t))
         if tangent is not None:
-            self.K = tangent.k * K + tangent.m * self.M + (tangent.c * self.C if self.C is not None else 0.0)
+            # K_eff = k K + m M + c C, all on the assembler's pattern: a sum of the data arrays
+            data = tangent.k * K.data + tangent.m * self.M.data
+            if self.C is not None:
+                data += tangent.c * self.C.data
+            self.K = sp.csr_matrix((data, K.indices, K.indptr), shape=K.shape)
         return R
 
     def factor(self):
+        """Factor K_eff: MUMPS LDL^T (symmetric indefinite: the sensor rows) where PETSc has it, else SuperLU."""
         try:
-            self.lu = spla.splu(sp.csc_matrix(self.K))
-        except RuntimeError:  # singular
+            if self.mumps is not None:
+                self.mumps.factor(self.K)
+            else:
+                self.lu = spla.splu(sp.csc_matrix(self.K))
+        except RuntimeError:  # singular (PETSc.Error is a RuntimeError)
             return False
         return True
 
     def solve(self, rhs):
-        return self.lu.solve(rhs)
+        return self.mumps.solve_factored(rhs) if self.mumps is not None else self.lu.solve(rhs)
 
     def abs_tangent_times(self, x):
         return abs(self.K) @ x

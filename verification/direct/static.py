@@ -3,7 +3,9 @@
 The load stepping (secant predictor, cut-back and regrowth) is formulation.algorithms.stepping and
 the Newton stop test formulation.algorithms.newton (the energy norm |du . R| relative to the first
 iteration of the step, or the residual at its round-off floor), both shared with the FEniCSx back
-end; here are this back end's own Newton loop and linear algebra (banded LU, MUMPS LDL^T, SuperLU).
+end; here are this back end's own Newton loop and linear algebra (banded LU, MUMPS LDL^T, SuperLU),
+which keeps its factorization across iterations and load steps while the shared
+formulation.algorithms.stepping.TangentReuse says so (modified Newton).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
-from formulation.algorithms.stepping import LoadSteppingRun, SolveError, step_loads
+from formulation.algorithms.stepping import LoadSteppingRun, SolveError, TangentReuse, step_loads
 from verification.direct.model import System, build_model
 
 __all__ = ["LinearSolver", "MumpsLDLT", "SolveError", "StaticResult", "newton", "solve_static", "tangent_floor"]
@@ -39,11 +41,12 @@ class StaticResult(LoadSteppingRun):
 
 
 class LinearSolver:
-    """Newton systems on a fixed sparsity pattern: banded LU (LAPACK gbsv) after a reverse
+    """Newton systems on a fixed sparsity pattern: banded LU (LAPACK gbtrf / gbtrs) after a reverse
     Cuthill-McKee ordering when that band is narrow (strips: 2-3x faster than SuperLU for case 1),
     else MUMPS LDL^T through petsc4py (measured per solve against SciPy's SuperLU: 1.2x faster at
-    756 unknowns, 3x at 2 808, 3.4-4.7x at 10 000, ~20x at 42 336), SuperLU (scipy spsolve) where
-    PETSc has no MUMPS or below ``mumps_from`` unknowns.  The ordering is computed once."""
+    756 unknowns, 3x at 2 808, 3.4-4.7x at 10 000, ~20x at 42 336), SuperLU (scipy splu) where
+    PETSc has no MUMPS or below ``mumps_from`` unknowns.  The ordering is computed once.
+    :meth:`factor` keeps the factorization, :meth:`solve_factored` solves with it (modified Newton)."""
 
     MAX_BAND = 64
     MUMPS_FROM = 0  # unknowns
@@ -52,28 +55,49 @@ class LinearSolver:
         self.perm = None
         self.mumps_from = self.MUMPS_FROM if mumps_from is None else mumps_from
         self.mumps = None
+        self.kept = None  # ("banded", lu, piv) or ("superlu", splu) or ("mumps",)
 
-    def solve(self, K, rhs):
+    def factor(self, K):
         if self.perm is None:
             self.perm = reverse_cuthill_mckee(K.tocsr(), symmetric_mode=True)
             Kp = K[self.perm][:, self.perm].tocoo()
             self.band = int(np.abs(Kp.row - Kp.col).max(initial=0))
-        if self.band > self.MAX_BAND and K.shape[0] >= self.mumps_from and _mumps_available():
+        if self.band > self.MAX_BAND and K.shape[0] >= self.mumps_from and mumps_available():
             if self.mumps is None:
                 self.mumps = MumpsLDLT()
-            return self.mumps.solve(K, rhs)
-        if self.band > self.MAX_BAND:
-            return spla.spsolve(K.tocsc(), rhs)
+            self.mumps.factor(K)
+            self.kept = ("mumps",)
+        elif self.band > self.MAX_BAND:
+            self.kept = ("superlu", spla.splu(K.tocsc()))
+        else:
+            p, b = self.perm, self.band
+            Kp = K[p][:, p].tocoo()
+            ab = np.zeros((3 * b + 1, K.shape[0]))  # LAPACK gbtrf storage: ab[2b + i - j, j] = K_ij (b rows for fill)
+            ab[2 * b + Kp.row - Kp.col, Kp.col] = Kp.data
+            lu, piv, info = sla.lapack.dgbtrf(ab, b, b, overwrite_ab=True)
+            self.kept = ("banded", lu, piv, info)
+
+    def solve_factored(self, rhs):
+        """K^-1 rhs with the last factorization (NaN where LAPACK found K singular)."""
+        kind = self.kept[0]
+        if kind == "mumps":
+            return self.mumps.solve_factored(rhs)
+        if kind == "superlu":
+            return self.kept[1].solve(rhs)
+        _, lu, piv, info = self.kept
+        if info > 0:
+            return np.full_like(rhs, np.nan)
         p, b = self.perm, self.band
-        Kp = K[p][:, p].tocoo()
-        ab = np.zeros((2 * b + 1, K.shape[0]))  # LAPACK band storage: ab[b + i - j, j] = K_ij
-        ab[b + Kp.row - Kp.col, Kp.col] = Kp.data
         x = np.empty_like(rhs)
-        x[p] = sla.solve_banded((b, b), ab, rhs[p], overwrite_ab=True, check_finite=False)
+        x[p] = sla.lapack.dgbtrs(lu, b, b, rhs[p], piv)[0]
         return x
 
+    def solve(self, K, rhs):
+        self.factor(K)
+        return self.solve_factored(rhs)
 
-def _mumps_available():
+
+def mumps_available():
     try:
         from petsc4py import PETSc
     except ImportError:
@@ -81,11 +105,20 @@ def _mumps_available():
     return PETSc.Sys.hasExternalPackage("mumps")
 
 
+#: MUMPS's fill-reducing ordering, ICNTL(7) = 4 (PORD, MUMPS's own choice here, set explicitly):
+#: measured against AMF (2), AMD (0) and QAMD (6) on the case 3b tangents, 2 808 to 167 616 unknowns
+#: (verification/bench/orderings.py, reports/bench/orderings.txt): the same fill within 10 %, no
+#: faster numeric factorization (AMF 1.06x, AMD 1.37x PORD's time at 167 616 unknowns); Debian 12's
+#: MUMPS 5.5 has no METIS / SCOTCH (3 and 5 fall back to PORD)
+MUMPS_ORDERING = 4
+
+
 class MumpsLDLT:
     """Symmetric (indefinite) LDL^T solves with MUMPS through petsc4py on one fixed pattern.
 
-    The PETSc matrix and solver live as long as this object: each solve copies the new values in
-    and refactors numerically, the analysis (ordering, symbolic factorization) is done once.
+    The PETSc matrix and solver live as long as this object: :meth:`factor` copies the new values in
+    and refactors numerically, the analysis (ordering, symbolic factorization) is done once;
+    :meth:`solve_factored` reuses the last factorization (modified Newton).
     (A new Mat/KSP per solve leaked ~240 MB per Newton iteration at 42 000 unknowns: 14.6 GB peak.)
     LDL^T instead of LU: the tangent is symmetric (a Hessian of Pi), and the factorization is ~30%
     cheaper.  A new pattern (another system) rebuilds the objects."""
@@ -106,9 +139,13 @@ class MumpsLDLT:
         pc = self.ksp.getPC()
         pc.setType("cholesky")
         pc.setFactorSolverType("mumps")
+        pc.setFactorSetUpSolverType()
+        pc.getFactorMatrix().setMumpsIcntl(7, MUMPS_ORDERING)
         self.b, self.x = self.A.createVecLeft(), self.A.createVecRight()
 
-    def solve(self, K, rhs):
+    def factor(self, K):
+        """LDL^T of the SciPy matrix K (numeric only when its pattern is the last one's).
+        Raises RuntimeError (PETSc.Error) when MUMPS refuses it (a singular matrix)."""
         K = K.tocsr()
         K.sort_indices()
         same = (self.A is not None and K.shape == self.A.getSize() and len(K.indices) == len(self.indices)
@@ -119,9 +156,17 @@ class MumpsLDLT:
             self.A.setValuesCSR(self.indptr, self.indices, K.data)
             self.A.assemble()
             self.ksp.setOperators(self.A)
+        self.ksp.setUp()
+
+    def solve_factored(self, rhs):
+        """K^-1 rhs with the last factorization."""
         self.b.setArray(rhs)
         self.ksp.solve(self.b, self.x)
         return self.x.getArray().copy()
+
+    def solve(self, K, rhs):
+        self.factor(K)
+        return self.solve_factored(rhs)
 
     def close(self):
         if self.A is not None:
@@ -141,20 +186,27 @@ def tangent_floor(K, u, q_mask):
     return roundoff_floor(lambda x: abs(K) @ x, u, q_mask)
 
 
-def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts=None):
+def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts=None, reuse=None):
     """Newton iterations at a fixed load factor; returns (u, iterations, residual norm) or raises.
 
     Stops when the shared StopTest (formulation.algorithms.newton) says so: the energy norm |du.R|
     relative to the step's first one (or the first step's), or the residual at its round-off floor.
+    ``reuse`` (formulation.algorithms.stepping.TangentReuse; default: full Newton) says when the
+    tangent is assembled and factored, otherwise the last factorization of ``linear`` is tried, and
+    whether an update from it is taken.
     A step that is not the last goes the shared line search's length along du
     (formulation.algorithms.linesearch: the full step unless it raises the potential); ``counts``
-    (a LoadSteppingRun) counts the shortened steps in ``line_searches``.
+    (a LoadSteppingRun) counts the shortened steps in ``line_searches`` and the factorizations.
     """
     q_mask = system.q_mask
     search = linesearch.applies(system.model.num_phi)
+    linear = linear or LinearSolver()
+    reuse = reuse or TangentReuse(enabled=False)
+    reuse.start(settings.max_iterations)
     for it in range(1, settings.max_iterations + 1):
+        fresh = reuse.fresh()
         t0 = time.perf_counter()
-        R, K, pi = system.residual_and_energy(u, lam)
+        R, K, pi = system.residual_and_energy(u, lam, tangent=fresh)
         timing["assembly"] += time.perf_counter() - t0
         rnorm = float(np.linalg.norm(R))
         if not np.isfinite(rnorm):
@@ -162,14 +214,23 @@ def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts
         if rnorm == 0.0:
             return u, it - 1, rnorm
         t0 = time.perf_counter()
-        du = (linear or LinearSolver()).solve(K, -R)
+        if fresh:
+            linear.factor(K)
+            if counts is not None:
+                counts.factorizations += 1
+        du = linear.solve_factored(-R)
         timing["linear_solve"] += time.perf_counter() - t0
         if not np.all(np.isfinite(du)):
             raise FloatingPointError("singular tangent")
         energy = abs(float(du @ R))
+        if not reuse.accept(energy):
+            if log:
+                log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e} from the kept factorization: "
+                    "too little contraction, not taken")
+            continue
         if log:
-            log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}")
-        if stop.converged(energy, np.abs(R).max(), functools.partial(tangent_floor, K, u, q_mask)):
+            log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}" + ("" if fresh else "  (kept factorization)"))
+        if stop.converged(energy, np.abs(R).max(), functools.partial(tangent_floor, K, u, q_mask), exact=fresh):
             R, _ = system.residual(u + du, lam, tangent=False)
             return u + du, it, float(np.linalg.norm(R))
         alpha = _step_length(system, u, du, lam, pi, float(R @ du), timing) if search else 1.0
@@ -202,10 +263,11 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr):
     res = StaticResult(system=system)
     linear = LinearSolver()
     stop = StopTest(settings.tolerance)
+    reuse = TangentReuse()
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
 
     def solve_at(guess, lam):
-        return newton(system, guess, lam, settings, res.timing, stop, log, linear, res)
+        return newton(system, guess, lam, settings, res.timing, stop, log, linear, res, reuse)
 
     try:
         step_loads(solve_at, system.initial(), settings.load_steps, settings.max_cutbacks, res, stop,

@@ -160,7 +160,7 @@ def test_linear_solver_paths_agree():
     error at round-off (1e-12) and the same step to 1e-6 (the system's condition number is ~1e10)."""
     import scipy.sparse.linalg as spla
 
-    from verification.direct.static import LinearSolver, _mumps_available
+    from verification.direct.static import LinearSolver, mumps_available
 
     scene = parse_scene(piezo_plate(mesh={"nx": 6, "ny": 2}))
     system = System(build_model(scene))
@@ -172,7 +172,7 @@ def test_linear_solver_paths_agree():
     superlu = LinearSolver(mumps_from=10**9)
     superlu.MAX_BAND = 0  # a wide band: SuperLU below mumps_from
     solvers = [banded, superlu]
-    if _mumps_available():
+    if mumps_available():
         mumps = LinearSolver()
         mumps.MAX_BAND = 0  # a wide band: MUMPS
         solvers.append(mumps)
@@ -185,5 +185,5 @@ def test_linear_solver_paths_agree():
         assert np.abs(x2 - ref / 2).max() <= 1e-6 * np.abs(ref).max()
     assert banded.band <= banded.MAX_BAND  # the banded path was taken
     assert superlu.mumps is None  # the SuperLU path was taken
-    if _mumps_available():
+    if mumps_available():
         assert mumps.mumps is not None  # the MUMPS path was taken

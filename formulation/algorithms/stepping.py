@@ -61,28 +61,36 @@ class TangentReuse:
     (convergence slows).  Every solve's first two iterations factor, so do those in the second half
     of the iteration limit.  (Case 3b: the kept factorization gives the fresh update's |du.R| to a
     few per cent, where Newton itself contracts only 20-50 times; case 1's roll-up: kept updates
-    from an iterate one large update away blew |du.R| up 1e8 times: rejected.)  Only a fresh update
+    from an iterate one large update away blew |du.R| up 1e8 times: rejected.  A solve's first
+    iteration from the last solve's factorization, taken when its |du.R| was at most 10 times the
+    last solve's first, raised case 3b's factorizations from 63 to 119 of full Newton's 87.)  Only a fresh update
     is exact for the stop test's round-off clause (formulation.algorithms.newton.StopTest).
     ``enabled=False``: full Newton.
 
     Per iteration: :meth:`fresh` before the linear solve, :meth:`accept` with the update's |du.R|
-    after it; :meth:`start` before each load step's Newton solve (``max_iterations``: its limit).
+    after it; :meth:`start` before each load step's Newton solve (``max_iterations``: its limit),
+    :meth:`converged` when it converged.
     """
 
     def __init__(self, enabled=True, contraction=REUSE_CONTRACTION):
         self.enabled, self.contraction = enabled, contraction
-        self.exact = True
-        self.start()
+        self.exact, self.previous, self.converging, self.budget = True, None, False, False
+        self.iterations, self.limit, self.last_converged = 0, 0, True  # no solve yet
 
     def start(self, max_iterations=25):
         """A new Newton solve: its first iterations factor anew."""
         self.previous, self.converging = None, False
-        self.iterations, self.limit = 0, max_iterations
+        self.budget = self.enabled and self.last_converged and 2 * self.iterations <= max_iterations
+        self.iterations, self.limit, self.last_converged = 0, max_iterations, False
+
+    def converged(self):
+        """The solve converged (in self.iterations iterations)."""
+        self.last_converged = True
 
     def fresh(self):
         """Whether this iteration assembles and factors the tangent (True) or tries the kept factorization."""
         self.iterations += 1
-        self.exact = not (self.enabled and self.converging) or 2 * self.iterations > self.limit
+        self.exact = not (self.budget and self.converging) or 2 * self.iterations > self.limit
         return self.exact
 
     def accept(self, energy):

@@ -347,6 +347,7 @@ class NewtonSolver:
         reason = self.snes.getConvergedReason()
         if reason <= 0:
             raise FloatingPointError(failure_message(reason, self.snes))
+        self.reuse.converged()
         return self.snes.getIterationNumber(), self.R_cur.norm()
 
 

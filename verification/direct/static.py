@@ -212,6 +212,7 @@ def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts
         if not np.isfinite(rnorm):
             raise FloatingPointError("non-finite residual")
         if rnorm == 0.0:
+            reuse.converged()
             return u, it - 1, rnorm
         t0 = time.perf_counter()
         if fresh:
@@ -232,6 +233,7 @@ def newton(system, u, lam, settings, timing, stop, log=None, linear=None, counts
             log(f"    newton {it:2d}  |R| = {rnorm:.3e}  |du.R| = {energy:.3e}" + ("" if fresh else "  (kept factorization)"))
         if stop.converged(energy, np.abs(R).max(), functools.partial(tangent_floor, K, u, q_mask), exact=fresh):
             R, _ = system.residual(u + du, lam, tangent=False)
+            reuse.converged()
             return u + du, it, float(np.linalg.norm(R))
         alpha = _step_length(system, u, du, lam, pi, float(R @ du), timing) if search else 1.0
         if alpha != 1.0:

@@ -243,6 +243,7 @@ def static_result_dict(scene, backend, model, nf, steps, sensor_voltages, run, t
     ``run`` the solve's counters (formulation.algorithms.stepping.LoadSteppingRun)."""
     solver = {"converged": run.converged, "load_steps": len(steps), "cutbacks": run.cutbacks,
               "newton_iterations": list(run.iterations), "line_searches": run.line_searches,
+              "factorizations": run.factorizations,
               "final_residual": float(run.final_residual) if np.isfinite(run.final_residual) else None,
               "message": run.message}
     return result_dict(scene, backend, model.form, steps, sensor_voltages, solver, timing, {**_model_entries(model, nf), **(extra or {})})

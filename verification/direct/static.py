@@ -255,9 +255,10 @@ def _step_length(system, u, du, lam, pi0, slope, timing):
     return alpha
 
 
-def solve_static(scene, model=None, progress=True, stream=sys.stderr):
+def solve_static(scene, model=None, progress=True, stream=sys.stderr, modified_newton=True):
     """Solve a static scene with the direct back end (the shared load stepping,
-    formulation.algorithms.stepping); raises SolveError on failure."""
+    formulation.algorithms.stepping; ``modified_newton=False``: a factorization every iteration);
+    raises SolveError on failure."""
     t_start = time.perf_counter()
     model = model or build_model(scene)
     system = System(model, reduced=True)
@@ -265,7 +266,7 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr):
     res = StaticResult(system=system)
     linear = LinearSolver()
     stop = StopTest(settings.tolerance)
-    reuse = TangentReuse()
+    reuse = TangentReuse(enabled=modified_newton)
     log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
 
     def solve_at(guess, lam):

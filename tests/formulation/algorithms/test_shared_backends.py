@@ -79,7 +79,8 @@ def test_roundoff_floor_is_the_same_in_both_back_ends(ranks):
 def test_load_stepping_cuts_back_the_same_way_in_both_back_ends():
     """Case 3b on 6 x 1, 4 nominal steps, at most 6 Newton iterations: 0.25 and 0.375 and 0.5625 fail (and 0.25
     once more after a regrowth), so both back ends take the steps 0.125, 0.1875, 0.3125, 0.4375, 0.6875, 0.9375,
-    1 with 4 cut-backs, the same Newton iterations, the same displacements to 1e-9 (measured 8e-11)."""
+    1 with 4 cut-backs, the same Newton iterations, the same displacements to 1e-9 (measured 8e-11).  (Every
+    step needs more than half the iteration limit, so TangentReuse keeps to full Newton here.)"""
     scene = load_scene(f"{SCENES}/case3b.toml", {"mesh": {"nx": 6, "ny": 1}, "analysis": {"load_steps": 4, "max_iterations": 6}})
     rd, okd = run_direct(scene, progress=False)
     rf, okf = run_fenicsx(scene, progress=False)
@@ -113,3 +114,16 @@ def test_time_loop_cuts_back_the_same_way_in_both_back_ends():
     energy = [cols.index(c) for c in ("kinetic", "strain", "electric", "work")]
     for group in (disp, energy):
         assert np.abs(f[:, group] - d[:, group]).max() <= 1e-10 * np.abs(d[:, group]).max()
+
+
+def test_modified_newton_decides_the_same_way_in_both_back_ends():
+    """Case 3b on 12 x 6: both back ends take the same Newton iterations per step and the same number of
+    factorizations (64 of 116 iterations measured: the shared TangentReuse), the same displacements to 1e-9."""
+    scene = load_scene(f"{SCENES}/case3b.toml", {"mesh": {"nx": 12, "ny": 6}})
+    rd, okd = run_direct(scene, progress=False)
+    rf, okf = run_fenicsx(scene, progress=False)
+    assert okd and okf
+    assert rf["solver"]["newton_iterations"] == rd["solver"]["newton_iterations"]
+    assert rf["solver"]["factorizations"] == rd["solver"]["factorizations"] < sum(rd["solver"]["newton_iterations"])
+    d, f = (np.array([[p["displacement"] for p in s["points"]] for s in r["steps"]]) for r in (rd, rf))
+    assert np.abs(f - d).max() <= 1e-9 * np.abs(d).max()

@@ -58,6 +58,8 @@ FAST_TESTS = (
     "tests/formulation/fenicsx/test_fenicsx.py::test_residual_tangent_energy_match_direct_at_random_state",
     "tests/verification/test_verification.py",
     "tests/verification/direct/test_dynamics.py",
+    "tests/formulation/algorithms/test_tangent_reuse.py",
+    "tests/formulation/algorithms/test_shared_backends.py::test_load_stepping_cuts_back_the_same_way_in_both_back_ends",
 )
 
 

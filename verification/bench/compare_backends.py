@@ -1,8 +1,9 @@
 """The two back ends side by side: form-compilation times (cold / warm cache) and wall times and
-agreement on case 1 (48 elements) and case 3b (288 elements).
+agreement on case 1 (48 elements) and case 3b (288 elements), statics, and on case 4 (96 elements,
+1000 steps of 1 ms), dynamics.
 
     python -m verification.bench.compare_backends [--quick] [--no-cold] [--forms exact,simplified,linear]
-                                                  [--repeat 1] [--json FILE]
+                                                  [--repeat 1] [--case4-end 1.0] [--json FILE]
 
 Cold: a new, empty JIT cache directory (FFCx code generation + C compilation); warm: the same
 forms again from that cache (what every later run pays).  The wall times are the static solves
@@ -10,7 +11,9 @@ forms again from that cache (what every later run pays).  The wall times are the
 (mesh, spaces, DOF map, forms from the warm cache) is printed beside them.  Both back ends are
 warmed up on a 2-element scene first, so that no one-time cost (JIT of either back end) lands in
 the table.  ``--quick``: no cold compilation, the linear form, case 1 on 8 and case 3b on 12 x 4
-elements.
+elements, case 4 to 0.05 s (50 steps).  The static rows also give the factorizations (the shared
+modified Newton, formulation.algorithms.stepping.TangentReuse), the case 4 row the Newton iterations
+and the wall time of the time loop (``timing.total``; the FEniCSx set-up and forms apart).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from verification.bench import best_of, header, write_json
 from verification.direct.run import run_direct
 
 CASES = (("case1", "verification/paper/scenes/case1.toml"), ("case3b", "verification/paper/scenes/case3b.toml"))
+CASE4 = "verification/paper/scenes/case4.toml"
 QUICK_MESHES = {"case1": {"nx": 8}, "case3b": {"nx": 12, "ny": 4}}
 
 
@@ -57,9 +61,46 @@ def compare(name, scene, repeat):
     return {"case": name, "form": scene.analysis.curvature, "elements": rd["mesh"]["elements"], "steps": len(rf["steps"]),
             "newton": sum(rf["solver"]["newton_iterations"]),
             "same_newton": rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"],
+            "factorizations": rf["solver"].get("factorizations"),
+            "same_factorizations": rd["solver"].get("factorizations") == rf["solver"].get("factorizations"),
             "direct": rd["timing"]["total"], "fenicsx": rf["timing"]["total"], "direct_call": t_d, "fenicsx_call": t_f,
             "fenicsx_setup": rf["timing"]["setup"], "rel_diff_u": du, "rel_diff_V": dv,
             "ok": okd and okf}
+
+
+def history_difference(rd, rf):
+    """Largest difference of the output-point displacements over the recorded times, relative to the
+    largest displacement, and of the sensor voltages relative to the largest voltage."""
+    def arrays(r):
+        u = np.array([[p["displacement"] for p in h["points"]] for h in r["history"]])
+        v = np.array([np.concatenate([s["voltages"] for s in h["sensor_voltages"].values()] or [np.zeros(0)]) for h in r["history"]])
+        return u, v
+    (ud, vd), (uf, vf) = arrays(rd), arrays(rf)
+    du = float(np.abs(uf - ud).max() / np.abs(ud).max())
+    dv = float(np.abs(vf - vd).max() / np.abs(vd).max()) if vd.size else None
+    return du, dv
+
+
+def compare_dynamic(end_time, repeat):
+    """Case 4 (dynamics) in both back ends: the time loop's wall time, Newton iterations, agreement."""
+    scene = load_scene(CASE4, {"analysis": {"end_time": end_time}})
+    _, (rd, okd), _ = best_of(lambda: run_direct(scene, progress=False), repeat)
+    _, (rf, okf), _ = best_of(lambda: run_fenicsx(scene, progress=False), repeat)
+    du, dv = history_difference(rd, rf)
+    return {"case": "case4", "form": scene.analysis.curvature, "elements": rd["mesh"]["elements"],
+            "steps": rd["solver"]["time_steps"], "newton": sum(rf["solver"]["newton_iterations"]),
+            "same_newton": rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"],
+            "factorizations": None, "same_factorizations": True,
+            "direct": rd["timing"]["total"], "fenicsx": rf["timing"]["total"], "fenicsx_setup": rf["timing"]["setup"],
+            "rel_diff_u": du, "rel_diff_V": dv, "ok": okd and okf}
+
+
+def print_row(r):
+    print(f"  {r['case']:7s} {r['form']:10s} {r['elements']:8d} {r['steps']:5d} {r['newton']:6d}{'' if r['same_newton'] else '*'} "
+          f"{r['factorizations'] if r['factorizations'] is not None else '-':>6}{'' if r['same_factorizations'] else '*'} "
+          f"{r['direct']:8.2f} {r['fenicsx']:8.2f} {r['fenicsx'] / r['direct']:6.2f} {r['fenicsx_setup']:9.2f} "
+          f"{r['rel_diff_u']:14.2e} " + (f"{r['rel_diff_V']:9.2e}" if r["rel_diff_V"] is not None else f"{'-':>9s}")
+          + ("" if r["ok"] else "  (a solve failed)"), flush=True)
 
 
 def main(argv=None):
@@ -68,6 +109,7 @@ def main(argv=None):
     parser.add_argument("--no-cold", action="store_true", help="skip the cold-cache compilation (minutes)")
     parser.add_argument("--forms", default="exact,simplified,linear")
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--case4-end", type=float, default=None, help="case 4 end time, s (default 1.0, --quick 0.05; 0: no case 4)")
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
     forms = ["linear"] if args.quick else args.forms.split(",")
@@ -86,21 +128,22 @@ def main(argv=None):
         run_direct(tiny, progress=False)
         run_fenicsx(tiny, progress=False)
     print(f"static solves, wall seconds (best of {args.repeat}; same mesh, Gauss rule and load steps):")
-    print(f"  {'case':7s} {'form':10s} {'elements':>8s} {'steps':>5s} {'newton':>6s} {'direct':>8s} {'fenicsx':>8s} "
-          f"{'fx set-up':>9s} {'max rel diff u':>14s} {'V':>9s}")
+    print(f"  {'case':7s} {'form':10s} {'elements':>8s} {'steps':>5s} {'newton':>6s} {'factor':>6s} {'direct':>8s} {'fenicsx':>8s} "
+          f"{'ratio':>6s} {'fx set-up':>9s} {'max rel diff u':>14s} {'V':>9s}")
     rows = []
     for name, path in CASES:
         for form in forms:
             over = {"analysis": {"curvature": form}}
             if args.quick:
                 over["mesh"] = QUICK_MESHES[name]
-            r = compare(name, load_scene(path, over), args.repeat)
-            rows.append(r)
-            print(f"  {name:7s} {form:10s} {r['elements']:8d} {r['steps']:5d} {r['newton']:6d}{'' if r['same_newton'] else '*'} "
-                  f"{r['direct']:8.2f} {r['fenicsx']:8.2f} {r['fenicsx_setup']:9.2f} {r['rel_diff_u']:14.2e} "
-                  + (f"{r['rel_diff_V']:9.2e}" if r["rel_diff_V"] is not None else f"{'-':>9s}")
-                  + ("" if r["ok"] else "  (a solve failed)"), flush=True)
-    print("  (* = Newton iteration counts differ between the back ends; V: - = no sensors in the scene)")
+            rows.append(compare(name, load_scene(path, over), args.repeat))
+            print_row(rows[-1])
+    end = args.case4_end if args.case4_end is not None else (0.05 if args.quick else 1.0)
+    if end:
+        rows.append(compare_dynamic(end, args.repeat))
+        print_row(rows[-1])
+    print("  (* = the back ends differ in Newton iterations / factorizations; V: - = no sensors in the scene; "
+          "case 4: time steps, the time loop's wall time)")
     write_json(args.json, {"benchmark": "compare_backends", "compile": cold_rows, "rows": rows})
     return rows
 

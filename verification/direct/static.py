@@ -175,8 +175,10 @@ class MumpsLDLT:
             self.A = None
 
     def __del__(self):
-        from petsc4py import PETSc
-
+        try:
+            from petsc4py import PETSc
+        except ImportError:  # the interpreter is shutting down
+            return
         if not PETSc.Sys.isFinalized():  # at interpreter exit PETSc may be gone first
             self.close()
 

@@ -28,10 +28,17 @@ def test_kernels_benchmark_times_the_same_numbers():
 
 
 def test_compare_backends_agree():
+    """Statics: the same Newton iterations and factorizations; case 4 (dynamics, 50 steps): the same Newton
+    iterations, the force-point histories within 2e-11 and the sensor voltages within 2e-9 (measured 1.7e-12
+    and 1.9e-10)."""
     rows = compare_backends.main(["--quick"])
-    assert [r["case"] for r in rows] == ["case1", "case3b"]
-    for r in rows:
-        assert r["ok"] and r["same_newton"] and r["rel_diff_u"] <= 3e-10  # measured 1.8e-12 (case 1), 2.6e-11 (case 3b)
+    assert [r["case"] for r in rows] == ["case1", "case3b", "case4"]
+    for r in rows[:2]:
+        assert r["ok"] and r["same_newton"] and r["same_factorizations"]
+        assert r["rel_diff_u"] <= 3e-10  # measured 1.8e-12 (case 1), 3.1e-11 (case 3b)
+    case4 = rows[2]
+    assert case4["ok"] and case4["same_newton"] and case4["steps"] == 50
+    assert case4["rel_diff_u"] <= 2e-11 and case4["rel_diff_V"] <= 2e-9
 
 
 def test_assembly_back_ends_assemble_the_same_residual_and_tangent():

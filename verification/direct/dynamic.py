@@ -54,6 +54,11 @@ class Loads:
     def forces(self, t):
         return self._at("forces", t, self._forces)
 
+    def followers(self, t):
+        """(E,) follower pressures at time t."""
+        return sum((self.scene.history(h)(t) * p for h, p in self.model.follower_groups.items()),
+                   np.zeros(self.model.mesh.num_elements))
+
     def actuators(self, t):
         return self._at("actuators", t, self._actuators)
 
@@ -101,7 +106,8 @@ class DirectDynamics:
                                    shape=K0.shape)
             self.damped = True
         self.K = self.lu = None
-        self.mumps = MumpsLDLT() if mumps_available() else None
+        # LDL^T, or LU with a follower pressure (an unsymmetric tangent)
+        self.mumps = MumpsLDLT(symmetric=not scene.has_follower) if mumps_available() else None
 
     # one process: the reductions are the values themselves
     def sum(self, value):
@@ -112,9 +118,12 @@ class DirectDynamics:
 
     def residual(self, u, t, tangent=None):
         """dPi/du (u; t) - F(t); with ``tangent`` (k, m, c) also K_eff = k K + m M + c C, kept for factor()."""
-        R, K = self.system.residual(u, 1.0, tangent=tangent is not None, act=self.loads.actuators(t), f_ext=self.loads.forces(t))
+        R, K = self.system.residual(u, 1.0, tangent=tangent is not None, act=self.loads.actuators(t), f_ext=self.loads.forces(t),
+                                    follow=self.loads.followers(t))
         if tangent is not None:
             # K_eff = k K + m M + c C, all on the assembler's pattern: a sum of the data arrays
+            if not (np.array_equal(K.indptr, self.M.indptr) and np.array_equal(K.indices, self.M.indices)):
+                raise AssertionError("direct dynamics: the tangent is not on the mass matrix's pattern")
             data = tangent.k * K.data + tangent.m * self.M.data
             if self.C is not None:
                 data += tangent.c * self.C.data
@@ -122,7 +131,8 @@ class DirectDynamics:
         return R
 
     def factor(self):
-        """Factor K_eff: MUMPS LDL^T (symmetric indefinite: the sensor rows) where PETSc has it, else SuperLU."""
+        """Factor K_eff: MUMPS LDL^T (symmetric indefinite: the sensor rows; LU with a follower pressure) where
+        PETSc has it, else SuperLU."""
         try:
             if self.mumps is not None:
                 self.mumps.factor(self.K)
@@ -147,7 +157,8 @@ class DirectDynamics:
     def consistent_voltages(self, u):
         """Sensor voltages consistent with the shape u at t = 0: K_pp dphi = -R_p."""
         if self.num_phi:
-            R, K = self.system.residual(u, 1.0, act=self.loads.actuators(0.0), f_ext=self.loads.forces(0.0))
+            R, K = self.system.residual(u, 1.0, act=self.loads.actuators(0.0), f_ext=self.loads.forces(0.0),
+                                        follow=self.loads.followers(0.0))
             u[self.nf:] += np.atleast_1d(spla.spsolve(K[self.nf:, self.nf:].tocsc(), -R[self.nf:]))
         return u
 

@@ -29,8 +29,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from verification.bench import header, write_json
 
 SCENE = "verification/paper/scenes/case3b.toml"

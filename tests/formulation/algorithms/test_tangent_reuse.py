@@ -2,7 +2,6 @@
 on a problem with a known solution, and the same decisions in both back ends."""
 
 import numpy as np
-import pytest
 
 from formulation.algorithms.newton import StopTest
 from formulation.algorithms.stepping import LoadSteppingRun, TangentReuse, step_loads

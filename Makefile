@@ -25,7 +25,7 @@ lint: setup
 # Every benchmark prints its figures (under a minute in all). case1 runs in full (seconds), the
 # others in their --quick sizes, since their full runs take minutes to hours (kernels ~2 min,
 # compile ~1 min, compare_backends a few minutes, assembly to 100 000 elements ~10 min,
-# exudyn_peer ~8 min, static_solve ~1.5 h): for those, run `$(PY) -m verification.bench.NAME`.
+# exudyn_peer ~8 min, static_solve ~1.5 h, orderings ~10 min): for those, run `$(PY) -m verification.bench.NAME`.
 bench: setup
 	$(PY) -m verification.bench.case1
 	$(PY) -m verification.bench.kernels --quick
@@ -33,6 +33,7 @@ bench: setup
 	$(PY) -m verification.bench.compile --quick
 	$(PY) -m verification.bench.compare_backends --quick
 	$(PY) -m verification.bench.static_solve --quick
+	$(PY) -m verification.bench.orderings --quick
 	$(PY) -m verification.bench.exudyn_peer --quick
 
 verify: setup

@@ -5,7 +5,8 @@
     python -m verification.bench.assembly          residual + tangent assembly per element, both back ends
     python -m verification.bench.static_solve      full static solves of case 3b refined, direct / FEniCSx 1 and 2 ranks
     python -m verification.bench.compile           FFCx form compilation, cold and warm cache
-    python -m verification.bench.compare_backends  both back ends on case 1 and case 3b: compilation, wall time, agreement
+    python -m verification.bench.compare_backends  both back ends on case 1, case 3b and case 4: compilation, wall time, agreement
+    python -m verification.bench.orderings         MUMPS orderings (PORD, AMF, AMD, QAMD, PT-SCOTCH) on the plate tangents
     python -m verification.bench.exudyn_peer       Exudyn's ANCF thin plate vs the direct back end
 
 The timing loop (``best_of``), the cost exponent (``fitted_exponent``), peak memory, the machine

@@ -1,14 +1,16 @@
 """Benchmark: full static Newton solves of case 3b refined, direct back end vs FEniCSx on 1 and 2 MPI ranks.
 
     python -m verification.bench.static_solve [--quick] [--grids 96x48,192x96,384x192] [--repeat 1]
-                                              [--backends direct,fenicsx1,fenicsx2] [--json FILE]
+                                              [--backends direct,fenicsx1,fenicsx2] [--full-newton] [--json FILE]
 
 Every solve runs in its own process (``--worker``; FEniCSx on 2 ranks under ``mpirun -n 2``,
 OMP_NUM_THREADS=1) so that its peak memory (ru_maxrss, per rank) is its own.  Printed: wall time
 of the whole run (model, set-up, solve), of the solve alone, peak memory, Newton iterations, the
 largest relative difference of the point-A displacements over all load steps from the direct
 back end's and from the serial FEniCSx run's (parallel = serial to 1e-8), the fitted exponent of
-solve time vs elements.  The FEniCSx set-up (mesh, per-cell data, DOF map, forms: each rank only its
+solve time vs elements, and the factorizations of the tangent (the shared modified Newton,
+formulation.algorithms.stepping.TangentReuse; ``--full-newton``: one every iteration, as before it,
+in both back ends).  The FEniCSx set-up (mesh, per-cell data, DOF map, forms: each rank only its
 own cells) is its own column; the direct back end's model build is timed apart.
 ``--write-fields`` also writes the partitioned XDMF.
 """
@@ -56,8 +58,22 @@ def warm_up(backend):
         run_fenicsx(tiny, progress=False, comm=MPI.COMM_WORLD)
 
 
+def full_newton():
+    """Both back ends factor the tangent at every Newton iteration (TangentReuse disabled, this process only)."""
+    from formulation.algorithms import stepping
+    from formulation.fenicsx import static as fx_static
+    from verification.direct import static as d_static
+
+    def full(*args, **kwargs):
+        return stepping.TangentReuse(enabled=False)
+
+    d_static.TangentReuse = fx_static.TangentReuse = full
+
+
 def worker(args):
     """One solve in this process (or on each rank); rank 0 writes the figures to args.result."""
+    if args.full_newton:
+        full_newton()
     nx, ny = (int(v) for v in args.grid.split("x"))
     scene = scene_of(nx, ny, args.load_steps)
     warm_up(args.worker)
@@ -90,7 +106,7 @@ def worker(args):
     disp = [[p["displacement"] for p in s["points"]] for s in result["steps"]]
     out = {"backend": args.worker, "grid": [nx, ny], "elements": nx * ny, "ok": ok, "ranks": ranks,
            "wall": wall, "solve": solve, "setup": setup, "model_build": t_model, "peak_rss_mb": rss,
-           "newton_iterations": result["solver"]["newton_iterations"],
+           "newton_iterations": result["solver"]["newton_iterations"], "factorizations": result["solver"].get("factorizations"),
            "load_factors": [s["load_factor"] for s in result["steps"]], "displacements": disp,
            "unknowns": result.get("unknowns"), "timing": result["timing"]}
     Path(args.result).write_text(json.dumps(out, default=float))
@@ -104,7 +120,7 @@ def mpirun(n):
     return [exe, "-n", str(n), *(["--oversubscribe"] if "Open MPI" in version else [])]
 
 
-def run_one(backend, grid, load_steps, petsc_options, fields=None, timeout=3600):
+def run_one(backend, grid, load_steps, petsc_options, fields=None, timeout=3600, full=False):
     """Run one worker process; its JSON figures."""
     env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     with tempfile.TemporaryDirectory() as tmp:
@@ -117,6 +133,8 @@ def run_one(backend, grid, load_steps, petsc_options, fields=None, timeout=3600)
             cmd += ["--petsc-options=" + petsc_options]
         if fields:
             cmd += ["--fields", str(fields)]
+        if full:
+            cmd += ["--full-newton"]
         if backend == "fenicsx2":
             cmd = mpirun(2) + cmd
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
@@ -146,6 +164,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1, help="best of N (wall time)")
     ap.add_argument("--petsc-options", default=None)
     ap.add_argument("--write-fields", default=None, help="directory: FEniCSx runs write their XDMF there")
+    ap.add_argument("--full-newton", action="store_true", help="a factorization every Newton iteration (no TangentReuse)")
     ap.add_argument("--json", default=None)
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--grid", default=None, help=argparse.SUPPRESS)
@@ -158,15 +177,16 @@ def main(argv=None):
     load_steps = 3 if args.quick and not args.load_steps else args.load_steps
     backends = args.backends.split(",")
     header(f"static solve, case 3b refined, exact curvature, {load_steps or 20} load steps, OMP_NUM_THREADS=1"
-           + (f", PETSc options {args.petsc_options!r}" if args.petsc_options else ""))
+           + (f", PETSc options {args.petsc_options!r}" if args.petsc_options else "")
+           + (", full Newton" if args.full_newton else ", modified Newton (TangentReuse)"))
     print(f"{'grid':>8} {'unknowns':>9} {'backend':>9} {'wall s':>8} {'solve s':>8} {'set-up':>7} {'model':>6} "
-          f"{'peak MB/rank':>13} {'newton':>6} {'vs direct':>9} {'vs serial':>9}", flush=True)
+          f"{'peak MB/rank':>13} {'newton':>6} {'factor':>6} {'vs direct':>9} {'vs serial':>9}", flush=True)
     rows = []
     for grid in grids:
         got = {}
         for b in backends:
             fields = Path(args.write_fields) / f"{b}_{grid}" if args.write_fields and b != "direct" else None
-            runs = [run_one(b, grid, load_steps, args.petsc_options, fields) for _ in range(args.repeat)]
+            runs = [run_one(b, grid, load_steps, args.petsc_options, fields, full=args.full_newton) for _ in range(args.repeat)]
             r = min(runs, key=lambda x: x["solve"])
             got[b] = r
             r["vs_direct"] = max_rel_diff(got["direct"], r) if "direct" in got and b != "direct" else None
@@ -176,7 +196,7 @@ def main(argv=None):
             rows.append(r)
             print(f"{grid:>8} {n if n else '':>9} {b:>9} {r['wall']:8.2f} {r['solve']:8.2f} {r['setup']:7.2f} "
                   f"{r['model_build']:6.2f} {'/'.join(f'{m:.0f}' for m in r['peak_rss_mb']):>13} "
-                  f"{sum(r['newton_iterations']):6d} {fmt(r['vs_direct'])} {fmt(r['vs_serial'])}"
+                  f"{sum(r['newton_iterations']):6d} {r['factorizations'] or 0:6d} {fmt(r['vs_direct'])} {fmt(r['vs_serial'])}"
                   + ("" if r["ok"] else "  (solve failed)"), flush=True)
         if "fenicsx2" in got and "fenicsx1" in got and got["fenicsx2"]["vs_serial"] is None:  # 2 ranks ran first
             got["fenicsx2"]["vs_serial"] = max_rel_diff(got["fenicsx1"], got["fenicsx2"])

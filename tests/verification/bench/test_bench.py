@@ -5,7 +5,7 @@ import pytest
 
 pytest.importorskip("dolfinx")
 
-from verification.bench import assembly, compare_backends, exudyn_peer, kernels, static_solve  # noqa: E402
+from verification.bench import assembly, compare_backends, exudyn_peer, kernels, orderings, static_solve  # noqa: E402
 from verification.bench import case1 as bench_case1  # noqa: E402
 from verification.bench import compile as bench_compile  # noqa: E402
 from verification.paper import case1  # noqa: E402
@@ -72,3 +72,18 @@ def test_exudyn_peer_agrees_with_the_direct_back_end():
     for r in rows:  # different curvature measures, same mesh and load steps: measured 9.7e-7 (8 x 1) and 8.8e-6 (8 x 2)
         assert r["tip_rel_diff"] < 1e-4
         assert np.isfinite(r["ratio"])
+
+
+def test_orderings_solve_the_same_systems():
+    """Every MUMPS ordering the benchmark times is the one MUMPS used, and solves the plate tangent (relative
+    residual <= 1e-6; measured 4e-9 at 756 and 7.9e-8 at 2 925 unknowns: a condition number ~1e12), with a fill
+    within 25 % of PORD's (measured 0.83-1.0); PT-SCOTCH, where this MUMPS has none, is refused, not timed."""
+    rows = orderings.main(["--quick"])
+    assert {(r["grid"], r["matrix"]) for r in rows} == {(g, m) for g in ("12x6", "24x12") for m in ("direct", "fenicsx1", "fenicsx2")}
+    for r in rows:
+        if r["error"]:
+            assert r["ordering"] == "ptscotch" and r["error"] == -38
+            continue
+        base = next(b for b in rows if (b["grid"], b["matrix"], b["ordering"]) == (r["grid"], r["matrix"], "pord"))
+        assert r["used"] == r["ordering"] and r["rel_residual"] <= 1e-6
+        assert 0.75 <= r["factor_entries"] / base["factor_entries"] <= 1.25

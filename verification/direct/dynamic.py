@@ -130,6 +130,11 @@ class DirectDynamics:
             self.K = sp.csr_matrix((data, K.indices, K.indptr), shape=K.shape)
         return R
 
+    def internal_energy(self, u, t):
+        """U(u; t): strain and piezo enthalpy of the elements, the actuators at t (no work of the forces)."""
+        qe, phie = self.system.element_state(u)
+        return float(element_kernels(self.system.model, qe, phie, 1.0, tangent=False, act=self.loads.actuators(t))[0].sum())
+
     def factor(self):
         """Factor K_eff: MUMPS LDL^T (symmetric indefinite: the sensor rows; LU with a follower pressure) where
         PETSc has it, else SuperLU."""

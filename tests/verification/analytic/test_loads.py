@@ -251,10 +251,12 @@ def test_follower_tangent_is_the_derivative_of_the_residual_fenicsx():
 @fenicsx_only
 def test_follower_newton_iterations_match_between_back_ends():
     """Both back ends solve the follower scene with its exact (unsymmetric) tangent and LU: the same Newton
-    iterations per load step (measured [9, 11, 9, 8]; MUMPS LDL^T on that tangent fails at lam = 0.41)."""
+    iterations per load step (measured [12, 13, 13, 11] with the modified Newton of
+    formulation.algorithms.stepping.TangentReuse, [9, 11, 9, 8] with full Newton; MUMPS LDL^T on that tangent
+    fails at lam = 0.41)."""
     sc = AGREEMENT["follower-pressure"]
     its = {be: [s["newton_iterations"] for s in run(sc, be)["steps"]] for be in ("direct", "fenicsx")}
-    assert its["direct"] == its["fenicsx"] and max(its["direct"]) <= 12
+    assert its["direct"] == its["fenicsx"] and max(its["direct"]) <= 14
 
 
 def test_check_lists_every_load_and_support(tmp_path):

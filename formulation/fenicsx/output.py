@@ -5,7 +5,7 @@ index, coordinates, their 9 coordinates [r, r_x, r_y], the unknowns of formulati
 and its owned cells (grid id, the global indices of their four vertices in paper order 1 (x0, y0),
 2 (x1, y0), 3 (x1, y1), 4 (x0, y1) read from the cell's coordinates, patch cover, first sensor slot).
 Each rank also evaluates the membrane strain and the curvature (the UFL kinematics of the solve,
-formulation.fenicsx.ufl_plate, as a compiled dolfinx Expression) at the sub-cell centres of its
+formulation.fenicsx.ufl_plate.Strains, as a compiled dolfinx Expression) at the sub-cell centres of its
 cells: the centres form a lattice symmetric under the square's symmetries, so one set of reference
 points serves every cell orientation, and each cell's values are put into paper order from its
 coordinates.  Rank 0 orders the cells by grid id (= element id of result.json), samples the cubic
@@ -92,7 +92,8 @@ def _strain_expression(problem, n):
     cache = problem.__dict__.setdefault("_strain_expressions", {})
     if n not in cache:
         r, _ = up.position(problem.u)
-        eps, kap = up.epsilon_m(r), up.kappa(r, problem.form, ufl.as_vector([0.0, 0.0, 1.0]))
+        strains = up.Strains(r, problem.form)
+        eps, kap = strains.eps(), strains.kappa()
         cache[n] = fc.expression_at(ufl.as_vector([eps[0], eps[1], eps[2], kap[0], kap[1], kap[2]]), _centre_lattice(n),
                                     problem.jit_options)
     return cache[n]
@@ -121,7 +122,8 @@ def local_state(problem, u):
     problem.set_state(u)
     n = problem.layout.n_vertices
     nodal = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP).copy()
-    volt = problem.u.x.array[problem.sensor_table[:, 0]].copy() if problem.mesh.num_owned else np.zeros(0)
+    C = problem.mesh.num_owned
+    volt = problem.u.x.array[problem.sensor_table[:, 0]].copy() if problem.slots and C else np.zeros(C)
     return {"nodal": nodal, "sensor_voltage": volt, "strains": centre_strains(problem, default_subdivisions(problem.mesh.num_cells))}
 
 

@@ -60,6 +60,7 @@ FAST_TESTS = (
     "tests/verification/test_verification.py",
     "tests/verification/direct/test_dynamics.py",
     "tests/formulation/algorithms/test_energy_scheme.py",
+    "tests/verification/direct/test_energy_scheme_strip.py",
 )
 
 
@@ -93,7 +94,7 @@ def _support(name, part, bug, path, old, new):
 
 def _support_mutations():
     """Each support kind dropped on each edge, in each back end; and each kind's components."""
-    model, dofs = "verification/direct/model.py", "formulation/fenicsx/dofs.py"
+    model, dofs = "verification/direct/loads.py", "formulation/fenicsx/dofs.py"  # the direct supports live in loads.py
     out = []
     for kind in ("clamped", "pinned"):
         for edge in EDGES:

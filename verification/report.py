@@ -124,7 +124,9 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=(), skipp
               "Every case converged up to these limits in the back ends run (no stopping point found inside them); the condition",
               "" if failed else "estimate grows like (L/h)^2 and like 1/(stiffness ratio), Newton iterations grow with the load (more load steps).",
               "", "For the time-step rows the error column is the largest energy drift |E(t) - E(0)| / E(0) of a free",
-              "vibration with rho_inf = 1 (energy conserved by the scheme up to the nonlinearity and Newton tolerance)."]
+              "vibration with rho_inf = 1 (energy conserved by the scheme up to the nonlinearity and Newton tolerance);",
+              "for the large-amplitude rows the same drift per integrator (the energy scheme's balance is exact to the",
+              "Newton tolerance; reports/energy.md)."]
     if figures:
         lines += ["", "## The paper's figures (direct back end)", ""]
         lines += [f"- {title}: `{png}`" for title, png in figures]

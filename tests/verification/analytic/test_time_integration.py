@@ -81,14 +81,17 @@ def peaks(t, u):
     return t[i] + d * (t[1] - t[0]), np.abs(y1 - 0.25 * (y0 - y2) * d)
 
 
+@pytest.mark.parametrize("integrator", ["generalized-alpha", "energy"])
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_rayleigh_damping_gives_the_modal_damping_ratio(backend):
+def test_rayleigh_damping_gives_the_modal_damping_ratio(backend, integrator):
     """alpha / (2 omega1) = beta omega1 / 2 = 0.01 (the beta part damps the second mode 6 times faster, so
     after two periods the tip is the first mode): the decrement of the peaks over periods 2-6 gives zeta
     within 1.42e-3 relative of the formula (measured, both back ends), the frequency within 1.25e-3 of
-    Euler-Bernoulli (the step's period error, Omega^2 / 12 at 50 steps per period)."""
+    Euler-Bernoulli (the step's period error, Omega^2 / 12 at 50 steps per period).  The energy scheme (the
+    midpoint rule with the discrete gradient) measures the same at this small amplitude."""
     alpha, beta = 2 * 0.01 * OMEGA1, 2 * 0.01 / OMEGA1
-    t, uz, _ = tip_history(strip(end_time=6 * PERIOD, time_step=PERIOD / 50, rayleigh_alpha=alpha, rayleigh_beta=beta), backend)
+    t, uz, _ = tip_history(strip(end_time=6 * PERIOD, time_step=PERIOD / 50, rayleigh_alpha=alpha, rayleigh_beta=beta,
+                                 integrator=integrator), backend)
     tp, up = peaks(t, uz)
     keep = tp > 2 * PERIOD
     slope = np.polyfit(tp[keep], np.log(up[keep]), 1)[0]  # -zeta omega

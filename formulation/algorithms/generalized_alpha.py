@@ -12,8 +12,8 @@ dissipation, the trapezoidal rule):
 
 Newton per step is *modified*: the factorization of the effective tangent
 (1-am)/(beta h^2) M + (1-af) K (+ (1-af) gamma/(beta h) C) is reused while it converges within
-REFACTOR_AFTER iterations (in dynamics the mass term dominates it and it changes slowly),
-refreshed otherwise; the converged state is the same, to tolerance.  The stop test is the statics'
+REFACTOR_AFTER iterations (in dynamics the mass term dominates it and it changes slowly) and while
+its updates contract (CONTRACTION), refreshed otherwise; the converged state is the same, to tolerance.  The stop test is the statics'
 one (:class:`formulation.algorithms.newton.StopTest`).  Fixed steps with Newton-failure cut-back and
 regrowth, or adaptive steps from the local error estimate e = h^2 (beta - 1/6) (a_{n+1} - a_n)
 (Zienkiewicz-Xie).  Steps end on the output times.  The work of the forces is summed as the scheme

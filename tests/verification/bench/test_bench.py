@@ -5,7 +5,7 @@ import pytest
 
 pytest.importorskip("dolfinx")
 
-from verification.bench import assembly, compare_backends, exudyn_peer, kernels, static_solve  # noqa: E402
+from verification.bench import assembly, compare_backends, exudyn_peer, kernels, orderings, static_solve  # noqa: E402
 from verification.bench import case1 as bench_case1  # noqa: E402
 from verification.bench import compile as bench_compile  # noqa: E402
 from verification.paper import case1  # noqa: E402
@@ -28,17 +28,27 @@ def test_kernels_benchmark_times_the_same_numbers():
 
 
 def test_compare_backends_agree():
+    """Statics: the same Newton iterations and factorizations; case 4 (dynamics, 50 steps): the same Newton
+    iterations, the force-point histories within 2e-11 and the sensor voltages within 2e-9 (measured 1.7e-12
+    and 1.9e-10)."""
     rows = compare_backends.main(["--quick"])
-    assert [r["case"] for r in rows] == ["case1", "case3b"]
-    for r in rows:
-        assert r["ok"] and r["same_newton"] and r["rel_diff_u"] <= 3e-10  # measured 1.8e-12 (case 1), 2.6e-11 (case 3b)
+    assert [r["case"] for r in rows] == ["case1", "case3b", "case4"]
+    for r in rows[:2]:
+        assert r["ok"] and r["same_newton"] and r["same_factorizations"]
+        assert r["rel_diff_u"] <= 3e-10  # measured 1.8e-12 (case 1), 3.1e-11 (case 3b)
+    case4 = rows[2]
+    assert case4["ok"] and case4["same_newton"] and case4["steps"] == 50
+    assert case4["rel_diff_u"] <= 2e-11 and case4["rel_diff_V"] <= 2e-9
 
 
 def test_assembly_back_ends_assemble_the_same_residual_and_tangent():
-    rows = assembly.main(["--quick", "--repeat", "1"])
+    rows = assembly.main(["--quick", "--repeat", "1", "--passes", "1"])
     assert [r["elements"] for r in rows] == [96, 288]
     for r in rows:
         assert r["residual_rel_diff"] <= 2e-13 and r["tangent_rel_diff"] <= 1e-13  # measured 1.7e-14 and 8.6e-15
+        # the forms of before issue 15 (ufl.derivative, every term) and the written-out ones with every term:
+        # measured 3.4e-16 and 0 from the scene's forms
+        assert r["vs_before_rel_diff"] <= 5e-15 and r["vs_all_terms_rel_diff"] <= 1e-15
 
 
 def test_static_solve_parallel_equals_serial_and_direct():
@@ -65,3 +75,18 @@ def test_exudyn_peer_agrees_with_the_direct_back_end():
     for r in rows:  # different curvature measures, same mesh and load steps: measured 9.7e-7 (8 x 1) and 8.8e-6 (8 x 2)
         assert r["tip_rel_diff"] < 1e-4
         assert np.isfinite(r["ratio"])
+
+
+def test_orderings_solve_the_same_systems():
+    """Every MUMPS ordering the benchmark times is the one MUMPS used, and solves the plate tangent (relative
+    residual <= 1e-6; measured 4e-9 at 756 and 7.9e-8 at 2 925 unknowns: a condition number ~1e12), with a fill
+    within 25 % of PORD's (measured 0.83-1.0); PT-SCOTCH, where this MUMPS has none, is refused, not timed."""
+    rows = orderings.main(["--quick"])
+    assert {(r["grid"], r["matrix"]) for r in rows} == {(g, m) for g in ("12x6", "24x12") for m in ("direct", "fenicsx1", "fenicsx2")}
+    for r in rows:
+        if r["error"]:
+            assert r["ordering"] == "ptscotch" and r["error"] == -38
+            continue
+        base = next(b for b in rows if (b["grid"], b["matrix"], b["ordering"]) == (r["grid"], r["matrix"], "pord"))
+        assert r["used"] == r["ordering"] and r["rel_residual"] <= 1e-6
+        assert 0.75 <= r["factor_entries"] / base["factor_entries"] <= 1.25

@@ -103,7 +103,8 @@ class PlateProblem:
         R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
         if scene.has_follower:  # no potential: the residual gains its work, the tangent its derivative
             R_follower = loads.follower_residual(self.u, self.follower_pressure, self.data.lam, self.n_gauss)
-            R, K = R + R_follower, K + ufl.derivative(R_follower, self.u, ufl.TrialFunction(self.V))
+            R = R + R_follower
+            K = K + ufl.derivative(R_follower, self.u, ufl.TrialFunction(self.V))
         self.R_form = self._compile(R, "residual")
         self.K_form = self._compile(K, "tangent")
         self._Pi_form = None

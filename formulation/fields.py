@@ -28,6 +28,7 @@ rank 0, which writes (no .pvtu pieces).  Returns the names written into ``out_di
 from __future__ import annotations
 
 import base64
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -153,8 +154,6 @@ def write_series(out_dir, name, grid, frames):
 
 def read_vtu(path):
     """(points, cells, {name: array}, {field-data name: value}) of a VTU written here (tests, ``show``)."""
-    import xml.etree.ElementTree as ET
-
     root = ET.parse(path).getroot()
     piece = root.find("UnstructuredGrid/Piece")
 
@@ -177,8 +176,6 @@ def read_vtu(path):
 
 def read_pvd(path):
     """[(time value, name or None, vtu path)] of a PVD collection written here."""
-    import xml.etree.ElementTree as ET
-
     path = Path(path)
     return [(float(ds.get("timestep")), ds.get("name"), path.parent / ds.get("file"))
             for ds in ET.parse(path).getroot().iter("DataSet")]

@@ -106,12 +106,16 @@ def mumps_available():
     return PETSc.Sys.hasExternalPackage("mumps")
 
 
-#: MUMPS's fill-reducing ordering, ICNTL(7) = 4 (PORD, MUMPS's own choice here, set explicitly):
+#: MUMPS's fill-reducing ordering: ICNTL(7) = 7, MUMPS's own choice: on Debian 12 AMF below ~10^4 unknowns and
+#: PORD above (INFOG(7), measured at 16 / 3 600 / 90 000), PORD being the measured best at size (below);
+#: Debian 13's MUMPS has METIS to pick from.  Not PORD (4) by force: Debian 13's PORD ends the
+#: process (exit 255, "orderMinPriority: no valid number of stages in multisector") on the
+#: 2-element strip's dynamic system.  PORD was
 #: measured against AMF (2), AMD (0) and QAMD (6) on the case 3b tangents, 2 808 to 167 616 unknowns
 #: (verification/bench/orderings.py, reports/bench/orderings.txt): the same fill within 10 %, no
 #: faster numeric factorization (AMF 1.06x, AMD 1.37x PORD's time at 167 616 unknowns); Debian 12's
 #: MUMPS 5.5 has no METIS / SCOTCH (3 and 5 fall back to PORD)
-MUMPS_ORDERING = 4
+MUMPS_ORDERING = 7
 
 
 class MumpsLDLT:

@@ -109,8 +109,16 @@ def has_display():
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def has_pyvista():
+    """Whether the optional picture dependency is installed (tools/setup.sh installs it with numpy pinned)."""
+    return importlib.util.find_spec("pyvista") is not None
+
+
 def plotter_for(window=WINDOW, interactive=False):
-    """(pyvista, a Plotter): off-screen unless ``interactive`` (then a window on the display)."""
+    """(pyvista, a Plotter): off-screen unless ``interactive`` (then a window on the display).
+    Without pyvista a SceneError (one line, exit 2) says how to get it."""
+    if not has_pyvista():
+        raise SceneError("pictures need pyvista: run tools/setup.sh (it installs pyvista with Debian's numpy pinned)")
     if not interactive:  # VTK's wheels: render with EGL, not via an X server that is not there
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     import pyvista as pv  # the optional picture dependency (pyproject: [project.optional-dependencies] show), slow to import

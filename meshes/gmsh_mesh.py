@@ -33,7 +33,7 @@ import numpy as np
 
 from formulation.fields import Grid, write_grid
 from formulation.physics.scene import EDGES, SceneError
-from formulation.show import fit_camera, plotter_for
+from formulation.show import fit_camera, has_pyvista, plotter_for
 from meshes.structured import Mesh, element_patches, scene_mesh
 
 PLATE = "plate"
@@ -491,7 +491,8 @@ def plot_mesh(mesh, scene, path, window=(1000, 800)):
 
 
 def write_mesh_files(scene, msh):
-    """mesh.msh (gmsh), mesh.vtu (patch tags, ParaView) and mesh.png beside it; returns (mesh, paths).
+    """mesh.msh (gmsh), mesh.vtu (patch tags, ParaView) and mesh.png beside it (only where pyvista is
+    installed: the picture is optional, the two files are not); returns (mesh, paths).
 
     A structured scene is written through gmsh on the same grid lines (checked node by node).
     """
@@ -508,5 +509,7 @@ def write_mesh_files(scene, msh):
             raise SceneError("mesh: gmsh did not reproduce the structured grid")
     vtu, png = msh.with_suffix(".vtu"), msh.with_suffix(".png")
     write_vtu(mesh, scene.patches, vtu)
+    if not has_pyvista():
+        return mesh, (msh, vtu)
     plot_mesh(mesh, scene, png)
     return mesh, (msh, vtu, png)

@@ -10,6 +10,7 @@ from formulation import cli
 from formulation.fields import read_vtu
 from formulation.physics import shape
 from formulation.physics.scene import SceneError, parse_scene
+from formulation.show import has_pyvista
 from meshes import mesh_for_scene
 from meshes.gmsh_mesh import axis_division, cell_tags, gmsh_mesh, read_msh, tag_colours
 from meshes.structured import element_patches, scene_mesh
@@ -167,7 +168,10 @@ def test_cli_mesh_writes_msh_vtu_png(tmp_path):
     values, names = cell_tags(mesh, scene.patches)
     assert np.array_equal(fields["patch_tag"], values)
     assert np.allclose(points[:, :2], mesh.nodes, rtol=0, atol=1e-15)
-    _assert_mesh_picture(out.with_suffix(".png"), tag_colours(values), names)
+    if has_pyvista():  # the picture is optional (tools/setup.sh installs pyvista); the msh and vtu are not
+        _assert_mesh_picture(out.with_suffix(".png"), tag_colours(values), names)
+    else:
+        assert not out.with_suffix(".png").exists() and "three.png" not in done.stdout
     assert read_msh(out).num_elements == mesh.num_elements
     # a structured scene goes through gmsh on the same grid
     assert run_cli(["mesh", CASE3A, "-o", tmp_path / "s.msh"], cpu_seconds=120).code == 0

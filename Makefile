@@ -8,7 +8,7 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: setup demo test lint bench verify mutations clean
+.PHONY: setup demo test lint bench verify mutations paraview clean
 setup:
 	@bash tools/setup.sh
 
@@ -44,6 +44,10 @@ verify: setup
 # survivors, writes reports/mutations.md.  Run it after any change to a physics part.
 mutations: setup
 	$(PY) -m verification.mutations
+
+# The field files in ParaView's own readers (opt-in: needs Debian's paraview, python3-paraview, xvfb)
+paraview: setup
+	ANCF_PARAVIEW=1 $(PY) -m pytest -q tests/formulation/test_paraview.py
 
 clean:
 	rm -rf results .pytest_cache

@@ -1,7 +1,9 @@
 """The field files in ParaView's own readers (Debian's paraview + python3-paraview, under xvfb-run).
 
-Skipped where pvpython or xvfb-run is missing (ParaView is too large for every CI set-up; run it before
-changing the field files: ``apt-get install paraview python3-paraview xvfb``).  For the static FEniCSx
+Opt-in: runs with ``ANCF_PARAVIEW=1`` where pvpython and xvfb-run exist (``make paraview``; ParaView is too
+large for every CI set-up, and pvpython aborted now and then in vtkXOpenGLRenderWindow::CreateAWindow under
+xvfb-run on a loaded machine, 2 of ~10 runs; run it before changing the field files:
+``apt-get install paraview python3-paraview xvfb``).  For the static FEniCSx
 and direct files of paper case 3a, a FEniCSx dynamic time series (case 4, coarse) and a labelled series
 (the form of the mode files), pvpython (tests/formulation/paraview_probe.py) opens each file, warps it by
 ``displacement`` and colours it by every field (a FEniCSx modal strip's modes.pvd too); what ParaView reports is compared with the numbers
@@ -13,6 +15,7 @@ the plate in more than one colour for every field that varies.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 
@@ -32,8 +35,9 @@ from verification.direct.run import run_direct  # noqa: E402
 from verification.direct.static import solve_static  # noqa: E402
 from verification.studies.modal import strip_scene  # noqa: E402
 
-pytestmark = pytest.mark.skipif(not (shutil.which("pvpython") and shutil.which("xvfb-run")),
-                                reason="ParaView's pvpython or xvfb-run not installed")
+pytestmark = [pytest.mark.skipif(not (shutil.which("pvpython") and shutil.which("xvfb-run")),
+                                 reason="ParaView's pvpython or xvfb-run not installed"),
+              pytest.mark.skipif(os.environ.get("ANCF_PARAVIEW") != "1", reason="opt-in: ANCF_PARAVIEW=1 (make paraview)")]
 SCENES = REPO / "verification/paper/scenes"
 VTK_DOUBLE, VTK_INTEGERS = 11, (12, 16)  # vtkType.h: double; id type, long long
 DYNAMIC = {"mesh": {"nx": 4, "ny": 2}, "analysis": {"end_time": 0.01}}  # 10 steps of 1 ms
@@ -66,7 +70,8 @@ def probed(tmp_path_factory):
              "dynamic": tmp / "dynamic/plate.pvd", "modal": tmp / "modal/modes.pvd", "modes": _modes_like(tmp / "modes")}
     png = tmp / "png"
     png.mkdir()
-    cmd = ["xvfb-run", "-a", "pvpython", str(REPO / "tests/formulation/paraview_probe.py"), str(png), *map(str, files.values())]
+    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "pvpython", str(REPO / "tests/formulation/paraview_probe.py"), str(png),
+           *map(str, files.values())]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     line = next((ln for ln in done.stdout.splitlines() if ln.startswith("PROBE=")), None)
     assert line, done.stdout[-2000:] + done.stderr[-2000:]

@@ -51,11 +51,16 @@ def jit_defaults():
 
     -march=native lets gcc vectorize FFCx's element-tensor loops (AVX); -ffp-contract=off keeps it from
     fusing multiply-adds, so the numbers stay bitwise those of dolfinx's default -O2 (measured with
-    verification/bench/assembly.py, which times both).  The CPU tag in a define gives every CPU type its
-    own JIT cache entries: a cache shared with another machine never loads code for instructions the
-    CPU lacks.
+    verification/bench/assembly.py, which times both).  -fno-math-errno: FFCx writes the curvature's
+    nbar^-3 as ``pow(nbar, -3)`` at each of its 48 uses per Gauss point, and pow may set errno, so gcc
+    must call it 48 times; without errno it is a pure function and gcc evaluates it once.  Measured on
+    case 3b (1 008 elements, one core): residual 21.5 -> 5.7 us per element, tangent 96 -> 61 us,
+    bitwise the same numbers (errno is never read).  -O3 and fused multiply-adds gave nothing more
+    (within 1 %).  The CPU tag in a define gives every CPU type its own JIT cache entries: a cache shared
+    with another machine never loads code for instructions the CPU lacks.
     """
-    return {"cffi_extra_compile_args": ["-O2", "-g0", "-march=native", "-ffp-contract=off", f"-DANCF_CPU_{host_cpu_tag()}"]}
+    return {"cffi_extra_compile_args": ["-O2", "-g0", "-march=native", "-ffp-contract=off", "-fno-math-errno",
+                                        f"-DANCF_CPU_{host_cpu_tag()}"]}
 
 
 def form_contents(comm, form, sections):

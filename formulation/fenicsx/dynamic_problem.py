@@ -139,13 +139,13 @@ class DynamicProblem:
         return {"kinetic": float(kinetic), "strain": float(strain), "electric": float(total - strain)}
 
     def record(self, t, u, v):
-        """What a recorded time keeps: energies, output points, sensor voltages and the local fields."""
+        """What a recorded time keeps: energies, output points, sensor voltages and this rank's unknowns "u"
+        (the field files' states are evaluated from them when they are written, :func:`write_dynamic_fields`:
+        evaluating the sampled strains at every record cost case 4 2 ms per step, 12 % of its time loop)."""
         self.set_loads(t)
         p = self.problem
-        rec = {"t": t, **self.energies(u, v), "points": p.point_displacements(u, [q.at for q in self.scene.outputs]),
-               "sensor_voltages": p.sensor_voltages(u)}
-        rec["fields"] = local_state(p, u)
-        return rec
+        return {"t": t, **self.energies(u, v), "points": p.point_displacements(u, [q.at for q in self.scene.outputs]),
+                "sensor_voltages": p.sensor_voltages(u), "u": u.getArray(readonly=True).copy()}
 
 
 # --------------------------------------------------------------------------- result and files
@@ -158,5 +158,13 @@ def dynamic_result_of(scene, res, timing):
 
 
 def write_dynamic_fields(out_dir, res):
-    """plate.pvd + plate/ in ``out_dir``: one grid per recorded time (formulation.fenicsx.output)."""
-    write_time_series(res.problem, out_dir, [(rec["t"], rec["fields"]) for rec in res.records])
+    """plate.pvd + plate/ in ``out_dir``: one grid per recorded time (formulation.fenicsx.output), each state
+    evaluated from its recorded unknowns (collective)."""
+    problem = res.problem
+    x = problem.new_residual_vector()
+
+    def state(rec):
+        x.setArray(rec["u"])
+        return local_state(problem, x)
+
+    write_time_series(problem, out_dir, ((rec["t"], state(rec)) for rec in res.records))

@@ -10,8 +10,11 @@ cache (a cache hit) and that both give the same residual.
 Where the kernel cost goes: for each curvature form and form rank (residual, tangent), the generated
 C code of the product's forms and of the ufl.derivative forms of before issue 15
 (formulation.fenicsx.ufl_plate.residual_and_tangent_ad): its size, the scalar intermediates FFCx
-evaluates per quadrature point, and the arithmetic operations per cell (a static count of the
-tabulate_tensor function: each statement's +, -, *, /, sqrt, pow times the trip counts of its loops).
+evaluates per quadrature point, the arithmetic operations per cell (a static count of the
+tabulate_tensor function: each statement's +, -, *, /, sqrt, pow times the trip counts of its loops), and
+the libm ``pow`` calls FFCx writes per quadrature point with their distinct arguments (the exact
+curvature's nbar^-3, written at each use: what -fno-math-errno lets gcc evaluate once,
+formulation.fenicsx.problem.jit_defaults).
 """
 
 from __future__ import annotations
@@ -75,7 +78,11 @@ def kernel_stats(source):
             if line.endswith(";"):
                 pending = []
     sv = sum(int(n) for n in re.findall(r"double sv_\w+\[(\d+)\]", body))
-    return {"c_kb": len(source) / 1024.0, "intermediates_per_point": sv, "flops_per_cell": flops}
+    # libm pow calls as written (per quadrature point: they sit in the point loop) and their distinct
+    # arguments: with errno, gcc must make every call (formulation.fenicsx.problem.jit_defaults)
+    pows = re.findall(r"\bpow\(([^()]*(?:\([^()]*\))?[^()]*)\)", body)
+    return {"c_kb": len(source) / 1024.0, "intermediates_per_point": sv, "flops_per_cell": flops,
+            "pow_calls_per_point": len(pows), "pow_distinct": len(set(pows))}
 
 
 def code_stats(form):
@@ -109,7 +116,9 @@ def print_code_stats(form, stats):
         b, a, n = (stats[k, rank] for k in ("before", "all", "now"))
         print(f"  {form:10s} {rank:8s}  C {b['c_kb']:4.0f} {a['c_kb']:4.0f} {n['c_kb']:4.0f} kB   intermediates/point "
               f"{b['intermediates_per_point']:6d} {a['intermediates_per_point']:5d} {n['intermediates_per_point']:5d}"
-              f"   flops/cell {b['flops_per_cell']:7d} {a['flops_per_cell']:7d} {n['flops_per_cell']:7d}", flush=True)
+              f"   flops/cell {b['flops_per_cell']:7d} {a['flops_per_cell']:7d} {n['flops_per_cell']:7d}"
+              f"   pow/point {b['pow_calls_per_point']:3d} {a['pow_calls_per_point']:3d} {n['pow_calls_per_point']:3d}"
+              f" ({n['pow_distinct']} distinct)", flush=True)
 
 
 def main(argv=None):

@@ -99,7 +99,11 @@ def test_step_load_from_rest_same_history(tmp_path):
     t_last, _, (points, _, fields, _) = frames[-1]
     corner = np.flatnonzero(np.all(np.isclose(points[:, :2], [0.6, 0.4]), axis=1))[0]
     assert t_last == pytest.approx(0.03)
-    assert fields["displacement"][corner] == pytest.approx(rf["history"][-1]["points"][0]["displacement"], rel=1e-10, abs=1e-16)
+    # every frame is its own recorded state (evaluated from the recorded unknowns when the file is written);
+    # abs: the point evaluation's round-off in absolute coordinates (3.3e-16 at rest, measured)
+    for (t, _, (_, _, frame, _)), h in zip(frames, rf["history"], strict=True):
+        assert t == pytest.approx(h["t"], abs=1e-15)
+        assert frame["displacement"][corner] == pytest.approx(h["points"][0]["displacement"], rel=1e-10, abs=4e-15)
     volts = rf["history"][-1]["sensor_voltages"]["piezo/bottom/0"]
     assert per_element(fields, "sensor_voltage")[volts["elements"]] == pytest.approx(volts["voltages"], rel=1e-12)
 

@@ -84,7 +84,8 @@ def _describe(scene, limit):
         lines.append("    piezo terms: none (no piezo layers)")
     lines.append(f"    mass matrix: {'yes' if scene.analysis.kind in ('dynamic', 'modal') else 'none (' + scene.analysis.kind + ')'}")
     a = scene.analysis
-    lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {a.load_steps} load steps, "
+    steps = f"{a.load_steps} load steps" if a.load_stepping == "fixed" else f"load steps from 1/{a.load_steps}, growing (adaptive)"
+    lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {steps}, "
                  f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}")
     if a.kind in ("modal", "buckling"):
         lines.append(f"  eigenvalues: {a.modes} modes about the {a.about} state, {a.electrodes} sensor electrodes")

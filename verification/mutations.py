@@ -62,6 +62,7 @@ FAST_TESTS = (
     "tests/verification/test_verification.py",
     "tests/verification/direct/test_dynamics.py",
     "tests/formulation/algorithms/test_tangent_reuse.py",
+    "tests/formulation/algorithms/test_load_stepping.py",
     "tests/formulation/algorithms/test_shared_backends.py::test_load_stepping_cuts_back_the_same_way_in_both_back_ends",
     "tests/formulation/algorithms/test_energy_scheme.py",
     "tests/verification/direct/test_energy_scheme_strip.py",

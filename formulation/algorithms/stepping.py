@@ -4,7 +4,8 @@ Forces and actuator voltages ramp together with the load factor lam in [0, 1].  
 starts from a secant predictor through the last two converged states; when Newton fails
 (iteration limit, a non-finite value, a singular tangent) the increment is halved and retried
 (at most ``max_cutbacks`` times in a row), and after a success it grows back (doubling, never
-past the nominal step 1 / load_steps).  The increment has a floor, 1 / (load_steps 2^max_cutbacks):
+past the nominal step 1 / load_steps; with ``load_stepping = "adaptive"`` it keeps doubling past it after
+every step that converged within GROW_ITERATIONS Newton iterations).  The increment has a floor, 1 / (load_steps 2^max_cutbacks):
 the smallest step the cut-backs of one nominal step reach.  Successes between failures could
 otherwise shrink it without bound (the cut-back count restarts after every converged step); a
 step that fails at the floor ends the solve.  The Newton solve itself is the back end's (its own loop,
@@ -115,7 +116,24 @@ def secant_predictor(history, target, u):
     return u1 + (target - l1) / (l1 - l0) * (u1 - u0)
 
 
-def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, log=None):
+#: ``load_stepping = "adaptive"``: the increment doubles after a step that converged within this many Newton
+#: iterations (up to the rest of the load).  Measured (direct back end, one core): case 3b 48 x 24 from
+#: load_steps = 20 takes 5 steps, 41 iterations and 27 factorizations instead of 20, 112 and 63 (4.8 s
+#: against 11.9 s; point A within 3.5e-9 of the fixed steps); with 6 it took 10 steps (43 factorizations),
+#: with 4 18; case 1's roll-up (9-12 iterations a step) keeps its 10 steps at 8, while 10 let it grow
+#: into a step of 24 iterations, one short of the default limit
+GROW_ITERATIONS = 8
+
+
+def next_increment(dlam, nominal, iterations, adaptive):
+    """The increment after a converged step of ``iterations``: fixed, it grows back (doubling) to the nominal
+    1 / load_steps after cut-backs; adaptive, it also doubles past it after a step within GROW_ITERATIONS."""
+    if adaptive and iterations <= GROW_ITERATIONS:
+        return 2.0 * dlam
+    return min(max(nominal, dlam), 2.0 * dlam)
+
+
+def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, log=None, adaptive=False):
     """Load stepping from lam = 0 (state u0, this rank's unknowns) to lam = 1; returns the last state.
 
     ``solve_at(guess, lam)`` -> (u, iterations, |R|) runs Newton at load factor lam from guess and
@@ -123,6 +141,8 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
     every solve, accepted after every success); ``on_step(lam, u, iterations, |R|)`` records a
     converged step.  ``run`` (a LoadSteppingRun) receives the counters.  Raises SolveError (with
     ``run``) when a step still fails after ``max_cutbacks`` halvings in a row, or at the increment's floor.
+    ``adaptive`` (``load_stepping = "adaptive"``): the increment grows past 1 / load_steps after fast steps
+    (:func:`next_increment`); the floor stays 1 / (load_steps 2^max_cutbacks).
     """
     nominal = 1.0 / load_steps
     floor = nominal / 2.0**max_cutbacks
@@ -159,7 +179,6 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
             on_step(lam, u, its, rnorm)
         if log:
             log(f"  load step {len(run.iterations):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
-        # regrowth: double, never past the nominal step
-        dlam = min(nominal, 2.0 * dlam)
+        dlam = next_increment(dlam, nominal, its, adaptive)
     run.converged = True
     return u

@@ -400,7 +400,8 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
         res.states.append((lam, its, problem.point_displacements(res.u, points)))
 
     try:
-        step_loads(solve_at, res.u.getArray().copy(), settings.load_steps, settings.max_cutbacks, res, newton.stop, on_step, log)
+        step_loads(solve_at, res.u.getArray().copy(), settings.load_steps, settings.max_cutbacks, res, newton.stop, on_step, log,
+                   adaptive=settings.load_stepping == "adaptive")
     finally:
         res.timing["total"] = time.perf_counter() - t_start
         res.timing["assembly"] = problem.timing["assembly"] - assembly0

@@ -134,6 +134,7 @@ class Analysis:
     kind: str = "static"
     curvature: str = "exact"
     load_steps: int = 10
+    load_stepping: str = "fixed"  # "adaptive": the increment doubles past 1 / load_steps after fast steps
     quadrature: int = 5
     field_convention: str = "E3=-V/h"
     max_iterations: int = 25
@@ -629,6 +630,8 @@ def _line_load(tab, where, L, W):
 
 
 ANALYSIS_KINDS = ("static", "dynamic", "modal", "buckling")
+#: [analysis] load_stepping: "fixed" (1 / load_steps, cut back on failure) or "adaptive" (also growing after fast steps)
+LOAD_STEPPINGS = ("fixed", "adaptive")
 #: bounds of the [analysis] integers (far above any use; a run within them ends in reasonable time)
 MAX_LOAD_STEPS, MAX_QUADRATURE, MAX_ITERATIONS, MAX_CUTBACKS = 100_000, 10, 1000, 40
 #: the most time steps a dynamic analysis may ask for (end_time / time_step)
@@ -642,6 +645,7 @@ def _analysis(an):
         kind=_choice(an, "kind", "analysis", ANALYSIS_KINDS, "static"),
         curvature=_choice(an, "curvature", "analysis", CURVATURE_FORMS, "exact"),
         load_steps=_integer(an, "load_steps", "analysis", 10, maximum=MAX_LOAD_STEPS),
+        load_stepping=_choice(an, "load_stepping", "analysis", LOAD_STEPPINGS, "fixed"),
         quadrature=_integer(an, "quadrature", "analysis", 5, maximum=MAX_QUADRATURE),
         field_convention=_choice(an, "field_convention", "analysis", FIELD_CONVENTIONS, "E3=-V/h"),
         max_iterations=_integer(an, "max_iterations", "analysis", 25, maximum=MAX_ITERATIONS),

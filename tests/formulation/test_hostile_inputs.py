@@ -116,6 +116,7 @@ SCENES = [
     ("quadrature-1000", scene(analysis={"quadrature": 1000}), r"analysis\.quadrature: must be <= "),
     ("max-iterations-1e9", scene(analysis={"max_iterations": 10**9}), r"analysis\.max_iterations: must be <= "),
     ("max-cutbacks-5000", scene(analysis={"max_cutbacks": 5000}), r"analysis\.max_cutbacks: must be <= "),
+    ("load-stepping-unknown", scene(analysis={"load_stepping": "growing"}), r"analysis\.load_stepping: "),
     ("thickness-nan", scene(**at((("laminate", "base", "thickness"), float("nan")))), r"laminate\.base\.thickness: must be finite"),
     ("force-inf", scene(**at((("loads", "point", 0, "force"), [0.0, 0.0, float("inf")]))), r"loads\.point\[0\]\.force\[2\]: must be finite"),
     ("table-history-nan", scene(analysis=dynamic(), histories={"h": {"kind": "table", "t": [0.0, 1.0], "value": [0.0, float("nan")]}}),

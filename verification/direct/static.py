@@ -283,7 +283,8 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr, modified_n
 
     try:
         step_loads(solve_at, system.initial(), settings.load_steps, settings.max_cutbacks, res, stop,
-                   on_step=lambda lam, u, its, rnorm: res.states.append((lam, u.copy())), log=log)
+                   on_step=lambda lam, u, its, rnorm: res.states.append((lam, u.copy())), log=log,
+                   adaptive=settings.load_stepping == "adaptive")
     finally:
         res.timing["total"] = time.perf_counter() - t_start
     return res

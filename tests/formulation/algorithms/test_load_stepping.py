@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from formulation.algorithms.newton import StopTest, roundoff_floor
-from formulation.algorithms.stepping import LoadSteppingRun, SolveError, secant_predictor, step_loads
+from formulation.algorithms.stepping import GROW_ITERATIONS, LoadSteppingRun, SolveError, secant_predictor, step_loads
 
 P = 10.0
 
@@ -50,7 +50,7 @@ class Cubic:
         self.last = lam
 
 
-def run(cubic, load_steps=4, max_cutbacks=12):
+def run(cubic, load_steps=4, max_cutbacks=12, adaptive=False, solve_at=None):
     res = LoadSteppingRun()
     states = []
 
@@ -58,7 +58,8 @@ def run(cubic, load_steps=4, max_cutbacks=12):
         cubic.on_step(lam, u, its, rnorm)
         states.append((lam, float(u[0])))
 
-    u = step_loads(cubic.solve_at, np.array([0.0]), load_steps, max_cutbacks, res, cubic.stop, on_step)
+    u = step_loads(solve_at or cubic.solve_at, np.array([0.0]), load_steps, max_cutbacks, res, cubic.stop, on_step,
+                   adaptive=adaptive)
     return res, states, u
 
 
@@ -108,3 +109,32 @@ def test_secant_predictor_is_exact_on_a_straight_path():
     assert np.allclose(secant_predictor([(0.2, path(0.2)), (0.5, path(0.5))], 0.9, path(0.5)), path(0.9), rtol=1e-15, atol=0)
     u = path(0.5)
     assert secant_predictor([(0.5, u)], 0.9, u) is u
+
+
+def test_adaptive_steps_double_after_fast_steps_and_reach_the_known_solution():
+    """load_stepping = "adaptive" from 1/16: Newton needs at most GROW_ITERATIONS here, so every increment doubles:
+    lam = 1/16, 3/16, 7/16, 15/16, then the rest to 1 (5 steps instead of 16), each state on Cardano's root to 1e-15."""
+    cubic = Cubic()
+    res, states, u = run(cubic, load_steps=16, adaptive=True)
+    assert max(res.iterations) <= GROW_ITERATIONS
+    assert [lam for lam, _ in states] == [1 / 16, 3 / 16, 7 / 16, 15 / 16, 1.0]
+    assert max(abs(x - cardano(lam)) for lam, x in states) <= 1e-15
+    assert u[0] == pytest.approx(2.0, abs=1e-15) and res.cutbacks == 0
+
+
+def test_adaptive_steps_keep_the_increment_after_slow_steps_and_cut_back_on_failure():
+    """Steps reported slower than GROW_ITERATIONS keep their increment (no growth: the fixed sequence); with
+    fast steps and failures above an increment of 0.3 the increment halves back: 1/16, 3/16, 7/16, then 15/16
+    fails (an increment of 0.5), 11/16, then 1 fails (5/16), 15/16, 1 (2 cut-backs)."""
+    cubic = Cubic()
+
+    def slow(guess, lam):
+        u, its, r = cubic.solve_at(guess, lam)
+        return u, GROW_ITERATIONS + 1, r
+
+    _, states, _ = run(cubic, load_steps=4, adaptive=True, solve_at=slow)
+    assert [lam for lam, _ in states] == [0.25, 0.5, 0.75, 1.0]
+    cubic = Cubic(fails=lambda lam, increment: increment > 0.3)
+    res, states, u = run(cubic, load_steps=16, adaptive=True)
+    assert [lam for lam, _ in states] == [1 / 16, 3 / 16, 7 / 16, 11 / 16, 15 / 16, 1.0]
+    assert res.cutbacks == 2 and u[0] == pytest.approx(2.0, abs=1e-15)

@@ -93,6 +93,25 @@ def test_load_stepping_cuts_back_the_same_way_in_both_back_ends():
     assert np.abs(f - d).max() <= 1e-9 * np.abs(d).max()
 
 
+def test_adaptive_load_steps_grow_the_same_way_in_both_back_ends():
+    """load_stepping = "adaptive" on case 3b 12 x 4 from 1/20: both back ends take the same growing steps (fewer
+    than 20, fewer factorizations) and end on the fixed-step answer: point A within 1e-8 (measured 3.5e-9 at
+    48 x 24), the back ends within 1e-9 of each other."""
+    over = {"mesh": {"nx": 12, "ny": 4}, "analysis": {"load_steps": 20}}
+    fixed = run_direct(load_scene(f"{SCENES}/case3b.toml", over), progress=False)[0]
+    scene = load_scene(f"{SCENES}/case3b.toml", {**over, "analysis": {"load_steps": 20, "load_stepping": "adaptive"}})
+    rd, okd = run_direct(scene, progress=False)
+    rf, okf = run_fenicsx(scene, progress=False)
+    assert okd and okf
+    lams = [s["load_factor"] for s in rd["steps"]]
+    assert lams == [s["load_factor"] for s in rf["steps"]] and lams[-1] == 1.0
+    assert len(lams) < 20 and max(np.diff([0.0] + lams)) > 1 / 20 + 1e-12
+    assert rd["solver"]["factorizations"] < fixed["solver"]["factorizations"]
+    end = [np.array(r["steps"][-1]["points"][0]["displacement"]) for r in (fixed, rd, rf)]
+    assert np.abs(end[1] - end[0]).max() <= 1e-8 * np.abs(end[0]).max()
+    assert np.abs(end[2] - end[1]).max() <= 1e-9 * np.abs(end[1]).max()
+
+
 def test_time_loop_cuts_back_the_same_way_in_both_back_ends():
     """The nu = 0 strip (2 elements) under a large step force (P L^2 / EI = 0.6), 100 steps a period, rho_inf = 0.8:
     Newton fails on 1 trial step (halved, then regrown; 20 before kept factorizations had to contract, see

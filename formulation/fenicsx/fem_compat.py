@@ -10,7 +10,8 @@ this module branches on a version: it asks for elements, spaces, meshes, forms a
                fix), geometry_dofmap, original_cell_index, num_owned_cells, ghost_owners
     geometry   cells_containing (bounding-box tree and exact collision of points with cells)
     forms      compile_form, expression_at, eval_expression, interpolation_points (option names
-               jit_params / jit_options, form_compiler_params / form_compiler_options)
+               jit_params / jit_options, form_compiler_params / form_compiler_options); FFCx 0.9's
+               element-tensor update grouped as FFCx 0.5 writes it (CODEGEN_TAG)
     basix      quadrature, tabulate_legendre; the basix 0.5.1 custom-element signature patch
     output     write_vtx (VTXWriter where ADIOS2 exists, dolfinx 0.9), has_vtx
 Function values are read and written through ``u.x.array`` (the same in both), PETSc vectors and
@@ -254,6 +255,61 @@ def compile_form(ufl_form, jit_options=None, form_options=None):
     with quiet_build():
         form = fem.form(ufl_form, **{JIT_KW: dict(jit_options or {}), FFCX_KW: dict(form_options or {})})
     return form, time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------- FFCx 0.9 element-tensor update
+def _grouped_licm(section, quadrature_rule):
+    """FFCx 0.9's loop-invariant code motion of a bilinear form's element-tensor update, with its terms grouped.
+
+    FFCx 0.9 writes the update as one statement per (test table, trial table) pair, each with its own hoisted
+    fw * FE_trial[j] (``temp_k``): for the plate tangent 5 derivative tables x 3 components on either side,
+    225 statements of 144 entries per Gauss point.  FFCx 0.5 groups the pairs that share a test table,
+    ``temp_p[j] = sum_q fw_pq FE_q[j]``, ``A[i, j] += sum_p FE_p[i] temp_p[j]``, a third of the operations.
+    This pass writes FFCx 0.9's loop nodes that way; a section of any other shape goes to FFCx's own pass.
+    Measured in verification/bench/assembly.py (reports/bench/README.md).
+    """
+    from ffcx.codegeneration import lnodes as L
+    from ffcx.codegeneration.optimizer import check_dependency, get_statements
+
+    outer = section.statements[0] if section.statements else None
+    if not isinstance(outer, L.ForRange) or L.depth(outer) != 2:
+        return _FFCX_LICM(section, quadrature_rule)
+    inner = outer.body.statements[0]
+    groups = {}  # lhs -> {inner-loop factors: [outer-loop factors of each term]}
+    for body in inner.body.statements:
+        for st in get_statements(body):
+            if not (isinstance(st, L.AssignAdd) and isinstance(st.rhs, L.Product) and isinstance(st.lhs, L.ArrayAccess)):
+                return _FFCX_LICM(section, quadrature_rule)
+            varying = tuple(a for a in st.rhs.args if check_dependency(a, inner.index))
+            hoisted = [a for a in st.rhs.args if not check_dependency(a, inner.index)]
+            if not hoisted:
+                return _FFCX_LICM(section, quadrature_rule)
+            groups.setdefault(st.lhs, {}).setdefault(varying, []).append(hoisted)
+    size = outer.end.value - outer.begin.value
+    pre, updates = [], []
+    for lhs, by_factor in groups.items():
+        terms = []
+        for varying, parts in by_factor.items():
+            temp = L.Symbol(f"temp_{len(pre) // 2}", L.DataType.SCALAR)
+            value = L.Sum([L.Product(p) if len(p) > 1 else p[0] for p in parts]) if len(parts) > 1 else L.Product(parts[0])
+            pre += [L.ArrayDecl(temp, size, [0]),
+                    L.ForRange(outer.index, outer.begin, outer.end, [L.Assign(L.ArrayAccess(temp, [outer.index]), value)])]
+            terms.append(L.Product([*varying, L.ArrayAccess(temp, [outer.index])]))
+        updates.append(L.AssignAdd(lhs, L.Sum(terms) if len(terms) > 1 else terms[0]))
+    loop = L.ForRange(outer.index, outer.begin, outer.end, [L.ForRange(inner.index, inner.begin, inner.end, updates)])
+    section.statements = pre + [loop] + section.statements[1:]
+    return section
+
+
+#: a tag of the generated code for the JIT cache key (formulation.fenicsx.problem.jit_defaults): "" = FFCx's own
+CODEGEN_TAG = ""
+if not LEGACY:
+    from ffcx.codegeneration import optimizer as _ffcx_optimizer
+
+    if hasattr(_ffcx_optimizer, "licm"):
+        _FFCX_LICM = _ffcx_optimizer.licm
+        _ffcx_optimizer.licm = _grouped_licm
+        CODEGEN_TAG = "grouped1"
 
 
 def interpolation_points(space):

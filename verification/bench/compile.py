@@ -54,11 +54,21 @@ def _statement_ops(line):
     return len(_OPS.findall(rhs)) + ("+=" in line)
 
 
+def _block_end(source, opening):
+    """The index just past the brace that closes the one at ``opening``."""
+    depth = 0
+    for k in range(opening, len(source)):
+        depth += {"{": 1, "}": -1}.get(source[k], 0)
+        if depth == 0:
+            return k + 1
+    return len(source)
+
+
 def kernel_stats(source):
     """Static counts of the tabulate_tensor function of an FFCx C file: bytes, scalar intermediates per
     quadrature point (the sv arrays) and arithmetic operations per cell."""
     start = source.index("void tabulate_tensor_")
-    body = source[start:source.index("\n}\n", start)]
+    body = source[start:_block_end(source, source.index("{", start))]
     flops, depth, loops, pending = 0, 0, [], []  # loops: (trips, brace depth); pending: loops awaiting their body
     for line in (ln.strip() for ln in body.splitlines()[1:]):
         m = _FOR.match(line)
@@ -77,7 +87,8 @@ def kernel_stats(source):
             flops += _statement_ops(line) * int(np.prod([t for t, _ in loops] + pending))
             if line.endswith(";"):
                 pending = []
-    sv = sum(int(n) for n in re.findall(r"double sv_\w+\[(\d+)\]", body))
+    # FFCx 0.5: sv arrays per point; FFCx 0.9: one scalar declaration per intermediate
+    sv = sum(int(n) for n in re.findall(r"double sv_\w+\[(\d+)\]", body)) + len(re.findall(r"double sv_\w+ =", body))
     # libm pow calls as written (per quadrature point: they sit in the point loop) and their distinct
     # arguments: with errno, gcc must make every call (formulation.fenicsx.problem.jit_defaults)
     pows = re.findall(r"\bpow\(([^()]*(?:\([^()]*\))?[^()]*)\)", body)

@@ -64,6 +64,7 @@ FAST_TESTS = (
     "tests/formulation/algorithms/test_tangent_reuse.py",
     "tests/formulation/algorithms/test_load_stepping.py",
     "tests/formulation/algorithms/test_shared_backends.py::test_load_stepping_cuts_back_the_same_way_in_both_back_ends",
+    "tests/formulation/algorithms/test_shared_backends.py::test_time_loop_cuts_back_the_same_way_in_both_back_ends",
     "tests/formulation/algorithms/test_energy_scheme.py",
     "tests/verification/direct/test_energy_scheme_strip.py",
     "tests/formulation/fenicsx/test_fenicsx_dynamic.py::test_step_load_from_rest_same_history",

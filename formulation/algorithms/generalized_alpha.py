@@ -13,7 +13,8 @@ dissipation, the trapezoidal rule):
 Newton per step is *modified*: the factorization of the effective tangent
 (1-am)/(beta h^2) M + (1-af) K (+ (1-af) gamma/(beta h) C) is reused while it converges within
 REFACTOR_AFTER iterations (in dynamics the mass term dominates it and it changes slowly) and while
-its updates contract (CONTRACTION), refreshed otherwise; the converged state is the same, to tolerance.  The stop test is the statics'
+its updates contract (CONTRACTION), refreshed otherwise, and refreshed at the start of a step after one
+that needed REFRESH_AFTER_SLOW_STEP iterations or more; the converged state is the same, to tolerance.  The stop test is the statics'
 one (:class:`formulation.algorithms.newton.StopTest`).  Fixed steps with Newton-failure cut-back and
 regrowth, or adaptive steps from the local error estimate e = h^2 (beta - 1/6) (a_{n+1} - a_n)
 (Zienkiewicz-Xie).  Steps end on the output times.  The work of the forces is summed as the scheme
@@ -52,6 +53,12 @@ from formulation.algorithms.newton import StopTest, roundoff_floor
 #: modified Newton: the effective tangent's factorization is reused across iterations and steps and
 #: refreshed when a step needs more than this many iterations, when the step size changes, or after a failure
 REFACTOR_AFTER = 8
+#: a step that needed this many iterations or more makes the next one start with a fresh factorization (at
+#: the state the step starts from).  Measured on case 4 (300 steps, direct back end, one core): 2 227 -> 1 814
+#: iterations, 4.3 -> 3.9 s; 6: 1 706 iterations, no faster (more factorizations); 5: 1 497, 5.0 s; 8: 1 977;
+#: without (only the refresh after REFACTOR_AFTER inside a step, which comes when the step has nearly converged)
+#: the kept factorization ages over several steps
+REFRESH_AFTER_SLOW_STEP = 7
 #: a kept factorization's update is taken only while it contracts, |du.R| <= CONTRACTION times the previous
 #: iteration's; otherwise it is dropped and the tangent refreshed at the same iterate (at large rotations a
 #: kept factorization can diverge within a few iterations: measured on the released strip at P L^2/EI = 0.5)
@@ -224,6 +231,7 @@ class ModifiedNewton:
         self.energy = energy_scheme(settings)
         self.stop = StopTest(settings.tolerance)
         self.factored_h = None  # the step size of the kept factorization; None: none kept
+        self.slow = False  # the last step needed REFRESH_AFTER_SLOW_STEP iterations or more
 
     def effective_residual(self, u_new, t, h, state, tangent):
         """R(q_{n+1}) of the step from state = (u, v, a) at t; with ``tangent`` K_eff is assembled too."""
@@ -259,8 +267,8 @@ class ModifiedNewton:
     def solve_step(self, t, h, state):
         """q_{n+1} of the step h from state = (u, v, a) at t: (q_{n+1} or None when Newton failed, iterations, |R|)."""
         be = self.backend
-        if self.factored_h != h:
-            self.factored_h = None  # the effective tangent depends on the step
+        if self.factored_h != h or self.slow:
+            self.factored_h = None  # the effective tangent depends on the step; after a slow step: a fresh one
         # predictor: q_{n+1} = q_n (a Taylor predictor q + h v + h^2/2 a overshoots the membrane
         # strains after a concentrated load and doubles the Newton iterations)
         u_new = state[0].copy()
@@ -286,6 +294,7 @@ class ModifiedNewton:
             floor = functools.partial(roundoff_floor, be.abs_tangent_times, u_new, be.q_mask, be.max)
             u_new = u_new + du
             if self.stop.converged(energy, rmax, floor, exact=fresh):
+                self.slow = its >= REFRESH_AFTER_SLOW_STEP
                 return u_new, its, rnorm
         self.factored_h = None
         return None, its, rnorm

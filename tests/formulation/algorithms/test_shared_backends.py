@@ -1,6 +1,7 @@
 """The shared algorithms in both back ends: the same round-off floor (serial and on 2 MPI ranks), the same
 load-stepping cut-backs, the same time steps, cut-backs and Newton iterations of the shared time loop."""
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -113,22 +114,24 @@ def test_adaptive_load_steps_grow_the_same_way_in_both_back_ends():
 
 
 def test_time_loop_cuts_back_the_same_way_in_both_back_ends():
-    """The nu = 0 strip (2 elements) under a large step force (P L^2 / EI = 0.6), 100 steps a period, rho_inf = 0.8:
-    Newton fails on 1 trial step (halved, then regrown; 20 before kept factorizations had to contract, see
-    generalized_alpha.CONTRACTION); both back ends take the same 51 steps with the same
-    Newton iterations each, and the same history: displacements within 1e-10 of the largest displacement,
-    energies and work within 1e-10 of the largest energy (measured 1e-11)."""
+    """The nu = 0 strip (2 elements) under a large step force (P L^2 / EI = 0.6), 100 steps a period, rho_inf = 0.8,
+    at most 13 Newton iterations: Newton fails on 8 trial steps (each halved, then regrown; measured with the
+    refresh after a slow step, generalized_alpha.REFRESH_AFTER_SLOW_STEP; without the limit no step fails);
+    both back ends take the same 58 steps with the same Newton iterations each, and the same history:
+    displacements within 1e-10 of the largest displacement, energies and work within 1e-10 of the largest
+    energy (measured 1e-11)."""
     scene = strip(nx=2, force=-2.0, end_time=0.5 * PERIOD, time_step=PERIOD / 100, rho_inf=0.8, tolerance=1e-12)
+    scene = dataclasses.replace(scene, analysis=dataclasses.replace(scene.analysis, max_iterations=13))
     rd, okd = run_direct(scene, progress=False)
     rf, okf = run_fenicsx(scene, progress=False)
     assert okd and okf
     sd, sf = rd["solver"], rf["solver"]
-    assert (sd["time_steps"], sd["rejected_steps"]) == (sf["time_steps"], sf["rejected_steps"]) == (51, 1)
+    assert (sd["time_steps"], sd["rejected_steps"]) == (sf["time_steps"], sf["rejected_steps"]) == (58, 8)
     assert sf["newton_iterations"] == sd["newton_iterations"]
     cols, d = history_table(rd)
     cols_f, f = history_table(rf)
     d, f = np.array(d), np.array(f)
-    assert cols_f == cols and f.shape == d.shape == (51, len(cols))
+    assert cols_f == cols and f.shape == d.shape == (51, len(cols))  # the output times
     assert np.array_equal(f[:, 0], d[:, 0])
     disp = [j for j, c in enumerate(cols) if c.startswith("tip_")]
     energy = [cols.index(c) for c in ("kinetic", "strain", "electric", "work")]

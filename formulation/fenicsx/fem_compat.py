@@ -253,7 +253,7 @@ def compile_form(ufl_form, jit_options=None, form_options=None):
     """dolfinx.fem.form with version-independent option names; returns (form, seconds)."""
     t0 = time.perf_counter()
     with quiet_build():
-        form = fem.form(ufl_form, **{JIT_KW: dict(jit_options or {}), FFCX_KW: dict(form_options or {})})
+        form = fem.form(ufl_form, **{JIT_KW: _jit(jit_options), FFCX_KW: dict(form_options or {})})
     return form, time.perf_counter() - t0
 
 
@@ -301,8 +301,19 @@ def _grouped_licm(section, quadrature_rule):
     return section
 
 
-#: a tag of the generated code for the JIT cache key (formulation.fenicsx.problem.jit_defaults): "" = FFCx's own
+#: a tag of the generated code, a define among the C flags of every JIT compilation (:func:`_jit`), so that the
+#: cache key changes with it and a cache from before never serves FFCx's own code: "" = FFCx's own code
 CODEGEN_TAG = ""
+#: dolfinx's C flags when the JIT options give none (the same in 0.5 and 0.9)
+DOLFINX_COMPILE_ARGS = ("-O2", "-g0")
+
+
+def _jit(jit_options):
+    """The JIT options with the CODEGEN_TAG define appended to the C flags (dolfinx's default when none are given)."""
+    opts = dict(jit_options or {})
+    if CODEGEN_TAG:
+        opts["cffi_extra_compile_args"] = [*opts.get("cffi_extra_compile_args", DOLFINX_COMPILE_ARGS), f"-DANCF_CODEGEN_{CODEGEN_TAG}"]
+    return opts
 if not LEGACY:
     from ffcx.codegeneration import optimizer as _ffcx_optimizer
 
@@ -327,7 +338,7 @@ def eval_expression(expr, mesh, cells):
 def expression_at(ufl_expr, points, jit_options=None):
     """A compiled expression at given reference points (npts, 2)."""
     with quiet_build():
-        return fem.Expression(ufl_expr, np.asarray(points, dtype=np.float64), **{JIT_KW: dict(jit_options or {})})
+        return fem.Expression(ufl_expr, np.asarray(points, dtype=np.float64), **{JIT_KW: _jit(jit_options)})
 
 
 # --------------------------------------------------------------------------- output

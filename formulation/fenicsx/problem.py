@@ -59,9 +59,8 @@ def jit_defaults():
     (within 1 %).  The CPU tag in a define gives every CPU type its own JIT cache entries: a cache shared
     with another machine never loads code for instructions the CPU lacks.
     """
-    tag = [f"-DANCF_CODEGEN_{fc.CODEGEN_TAG}"] if fc.CODEGEN_TAG else []  # fem_compat's FFCx 0.9 update grouping
     return {"cffi_extra_compile_args": ["-O2", "-g0", "-march=native", "-ffp-contract=off", "-fno-math-errno",
-                                        f"-DANCF_CPU_{host_cpu_tag()}", *tag]}
+                                        f"-DANCF_CPU_{host_cpu_tag()}"]}
 
 
 def form_contents(comm, form, sections):

@@ -93,13 +93,9 @@ def split_times(best, prefix):
     return out
 
 
-def dolfinx_flags():
-    """dolfinx's own C flags of JIT-compiled forms (the product adds -march=native, -fno-math-errno:
-    problem.jit_defaults), with fem_compat's code-generation tag, so that a JIT cache from before that
-    cannot serve other code under these flags."""
-    from formulation.fenicsx import fem_compat as fc  # dolfinx: imported where the FEniCSx forms are built
-
-    return {"cffi_extra_compile_args": ["-O2", "-g0"] + ([f"-DANCF_CODEGEN_{fc.CODEGEN_TAG}"] if fc.CODEGEN_TAG else [])}
+#: dolfinx's own C flags of JIT-compiled forms (the product adds -march=native, -fno-math-errno: problem.jit_defaults;
+#: fem_compat.compile_form appends its code-generation tag to either)
+DOLFINX_FLAGS = {"cffi_extra_compile_args": ["-O2", "-g0"]}
 
 
 def problem_with(scene, contents, ad=False, jit_options=None):
@@ -143,7 +139,7 @@ def measure(E, repeat, passes, lam=1.0, with_before=True):
     full = up.FormContents.full(problem.form)
     sets = {"now": problem, "all": problem_with(scene, full)}
     if with_before:
-        sets["before"] = problem_with(scene, full, ad=True, jit_options=dolfinx_flags())
+        sets["before"] = problem_with(scene, full, ad=True, jit_options=DOLFINX_FLAGS)
     values = {}
     for name, p in sets.items():
         fns, *values[name] = form_timers(p, x, lam)
@@ -183,7 +179,7 @@ def part_costs(E, repeat, passes, lam=1.0):
                 "no sensor slot": (up.FormContents(form, 0, True, True), None),
                 "no sensor slot, no B": (up.FormContents(form, 0, True, False), None),
                 "no piezo terms, no B": (up.FormContents(form, 0, False, False), None),
-                "no sensor slot, no B, -O2": (up.FormContents(form, 0, True, False), dolfinx_flags())}
+                "no sensor slot, no B, -O2": (up.FormContents(form, 0, True, False), DOLFINX_FLAGS)}
     timers = {}
     for name, (contents, jit) in variants.items():
         p = problem_with(scene, contents, jit_options=jit)

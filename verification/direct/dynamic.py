@@ -23,7 +23,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from formulation.algorithms.generalized_alpha import DynamicError, DynamicRun, integrate
-from verification.direct.model import System, build_model, element_kernels, element_mass, strain_energy
+from verification.direct.model import System, build_model, element_energies, element_mass
 from verification.direct.static import MumpsLDLT, mumps_available
 
 __all__ = ["DirectDynamics", "DynamicError", "DynamicResult", "Loads", "energies", "solve_dynamic"]
@@ -78,9 +78,7 @@ def energies(system, loads, u, v, M, t):
     """Kinetic, strain and electric (enthalpy minus strain) energy of a state."""
     model = system.model
     qe, phie = system.element_state(u)
-    act = loads.actuators(t)
-    total = element_kernels(model, qe, phie, 1.0, tangent=False, act=act)[0].sum()
-    strain = strain_energy(model, qe).sum()
+    total, strain = (x.sum() for x in element_energies(model, qe, phie, 1.0, act=loads.actuators(t)))
     return {"kinetic": 0.5 * float(v @ (M @ v)), "strain": float(strain), "electric": float(total - strain)}
 
 
@@ -133,7 +131,7 @@ class DirectDynamics:
     def internal_energy(self, u, t):
         """U(u; t): strain and piezo enthalpy of the elements, the actuators at t (no work of the forces)."""
         qe, phie = self.system.element_state(u)
-        return float(element_kernels(self.system.model, qe, phie, 1.0, tangent=False, act=self.loads.actuators(t))[0].sum())
+        return float(element_energies(self.system.model, qe, phie, 1.0, act=self.loads.actuators(t))[0].sum())
 
     def factor(self):
         """Factor K_eff: MUMPS LDL^T (symmetric indefinite: the sensor rows; LU with a follower pressure) where

@@ -35,14 +35,14 @@ values; the formulas are those of :mod:`verification.direct.kinematics`):
   H of all Gauss points being stored first; both sums run over contiguous vectors of length
   5 G (padded to a multiple of 16) in 1-d helpers that LLVM vectorises; only b >= a is
   computed (K is symmetric).  Forces and sensor couplings are such dots too, and the tables of
-  dN are laid out once for a run of elements with the same dN (elements are visited sorted by
-  size).
+  dN are laid out once per element size (the model tabulates dN once per size,
+  ``Model.dN_size``; elements are visited grouped by size).
 
 Sensor voltages (E3 = sign phi / h) add the coupling -cs_j m.(J_eps - z_j J_kappa) and the
 diagonal -(permittivity / h)_j area.  Results equal the NumPy reference to round-off
 (tests/verification/direct/test_kernels.py: 1e-12 relative).
 
-The steps of :func:`_element`, in order: ``_section_matrix`` (C), ``_shape_tables`` (dN as
+The steps of :func:`_elements` per element, in order: ``_section_matrix`` (C), ``_shape_tables`` (dN as
 vectors), ``_local_state`` (g), ``_membrane`` and ``_curvature`` / ``_curvature_linear``
 (eps, kappa, J6), ``_resultants`` (N, M, psi), ``_force`` and ``_sensor_charge`` (the residual);
 with the tangent ``_hessians`` (``_material_hessian``, ``_membrane_hessian``,
@@ -95,11 +95,29 @@ def _arr(a, shape=None):
     return np.ascontiguousarray(a if shape is None else np.broadcast_to(a, shape))
 
 
+#: what :func:`_run` computes: the energies only, with the forces, with the forces and the tangent
+ENERGY, FORCE, TANGENT = 0, 1, 2
+
+
 def element_kernels(model, qe, phie, lam, tangent=True, act=None, parallel=None):
     """Same contract as :func:`verification.direct.model.element_kernels`, compiled.
 
     Returns (energy (E,), f (E, 36 + S), K (E, 36 + S, 36 + S) or None).
     """
+    energy, f, K = _run(model, qe, *_electric(model, phie, lam, act), TANGENT if tangent else FORCE, parallel)
+    return energy[:, 0], f, K
+
+
+def element_energies(model, qe, phie, lam, act=None, parallel=None):
+    """Same as :func:`verification.direct.model.element_energies`, compiled, in one pass without the
+    forces: (energy (E,), strain energy (E,))."""
+    energy = _run(model, qe, *_electric(model, phie, lam, act), ENERGY, parallel)[0]
+    return energy[:, 0], energy[:, 1]
+
+
+def _electric(model, phie, lam, act):
+    """The kernels' electric data: (phie, n_e, m_e, w_elec, cs, zs, ks), the actuator and sensor
+    resultants of every element (actuators at lam, or ``act`` = (n, m, w))."""
     n_act, m_act, w_act = act if act is not None else (lam * model.n_act, lam * model.m_act, lam**2 * model.w_act)
     E = model.W.shape[0]
     S = model.cs.shape[1]
@@ -108,34 +126,34 @@ def element_kernels(model, qe, phie, lam, tangent=True, act=None, parallel=None)
     n_e = n_act + np.sum(cphi, 1)[:, None] * M_VOIGT
     m_e = m_act + np.sum(cphi * model.zs, 1)[:, None] * M_VOIGT
     w_elec = w_act - 0.5 * np.sum(model.ks * phie**2, 1)
-    return _run(model, qe, phie, n_e, m_e, w_elec, model.cs, model.zs, model.ks, tangent, parallel)
+    return phie, n_e, m_e, w_elec, model.cs, model.zs, model.ks
 
 
 def strain_energy(model, qe, parallel=None):
     """Same as :func:`verification.direct.model.strain_energy`, compiled: (E,)."""
     E = model.W.shape[0]
     zero, none = np.zeros((E, 3)), np.zeros((E, 0))
-    return _run(model, qe, none, zero, zero, np.zeros(E), none, none, none, False, parallel)[0]
+    return _run(model, qe, none, zero, zero, np.zeros(E), none, none, none, ENERGY, parallel)[0][:, 1]
 
 
-def _run(model, qe, phie, n_e, m_e, w_elec, cs, zs, ks, tangent, parallel):
+def _run(model, qe, phie, n_e, m_e, w_elec, cs, zs, ks, mode, parallel):
+    """(energy (E, 2): total and strain energy; f (E, 36 + S), rows unset for ENERGY; K or None)."""
     if parallel is None:
         parallel = choice() == "numba-parallel"
     E, G = model.W.shape
     S = cs.shape[1]
-    energy = np.empty(E)
-    f = np.empty((E, 36 + S))
-    K = np.empty((E if tangent else 0, 36 + S, 36 + S))
-    # elements of one size in a row: their shape function tables are laid out once (speed only)
-    mesh = model.mesh
-    order = np.lexsort((mesh.w, mesh.l)) if len(getattr(mesh, "l", ())) == E else np.arange(E)
-    order = order.astype(np.int64)
+    energy = np.empty((E, 2))
+    f = np.empty((E if mode != ENERGY else 0, 36 + S))
+    K = np.empty((E if mode == TANGENT else 0, 36 + S, 36 + S))
+    # elements of one size in a row: their shape function tables are laid out once per size (speed only)
+    group = model.size_group
+    order = np.argsort(group, kind="stable")
     loop = partial(_parallel, max(1, min(E, 4 * numba.get_num_threads()))) if parallel else _serial
-    loop(order, FORM_CODE[model.form], bool(tangent), _arr(qe, (E, 12, 3)), _arr(model.dN), _arr(model.W),
+    loop(order, group, FORM_CODE[model.form], mode, _arr(qe, (E, 12, 3)), _arr(model.dN_size), _arr(model.W),
          _arr(model.n0, (E, G, 3)), _arr(model.A), _arr(model.B), _arr(model.D), _arr(n_e, (E, 3)),
          _arr(m_e, (E, 3)), _arr(cs), _arr(zs), _arr(ks), _arr(phie, (E, S)), _arr(w_elec, (E,)), _arr(M_VOIGT),
          energy, f, K)
-    return energy, f, (K if tangent else None)
+    return energy, f, (K if mode == TANGENT else None)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -187,16 +205,6 @@ def _axpy(out, oo, a, x, xo, n):
         out[oo + k] += a * x[xo + k]
 
 
-@_jit()
-def _differ(x, xo, y, yo, n):
-    """Whether x[xo:xo+n] and y[yo:yo+n] differ anywhere."""
-    xo, yo = _u64(xo), _u64(yo)
-    count = 0
-    for k in range(_u64(n)):
-        count += x[xo + k] != y[yo + k]
-    return count > 0
-
-
 @_jit(fastmath=_FAST)
 def _dot(x, xo, y, yo, n):
     """x[xo:xo+n] . y[yo:yo+n]."""
@@ -213,7 +221,7 @@ def _padded(G):
     return (5 * G + 15) // 16 * 16
 
 
-# One element (_element) in named steps, each a small @njit function.  Numba does not inline
+# One element (in _elements) in named steps, each a small @njit function.  Numba does not inline
 # them (they exceed LLVM's inlining threshold; numba's inline="always" tripled the compile time), and
 # a call with array arguments costs tens of ns, so a step does its work for all G Gauss points of
 # the element in one call: per-point quantities are rows of (G, ...) work arrays, allocated once
@@ -235,16 +243,16 @@ def _section_matrix(C6, e, A, B, D):
 
 
 @_jit()
-def _shape_tables(e, tangent, dN, dNf, G, n, dNt, dNa, built):
-    """Shape function derivatives as vectors over (p, g): dNt[a, p G + g] = dN_(g p a), and for the
-    tangent dNa[a, p, q G + g] = dN_(g p a) for every q; kept while dN is that of element built[.]."""
-    m = 60 * G
-    if built[0] < 0 or _differ(dNf, e * m, dNf, built[0] * m, m):
-        built[0], built[1] = e, -1
+def _shape_tables(size, tangent, dN, G, n, dNt, dNa, built):
+    """Shape function derivatives of element size ``size`` (dN = model.dN_size) as vectors over (p, g):
+    dNt[a, p G + g] = dN_(g p a), and for the tangent dNa[a, p, q G + g] = dN_(g p a) for every q; kept
+    while the size is built[.]'s."""
+    if built[0] != size:
+        built[0], built[1] = size, -1
         for a in range(12):
             for pp in range(5):
                 for gp in range(G):
-                    dNt[a * n + pp * G + gp] = dN[e, gp, pp, a]
+                    dNt[a * n + pp * G + gp] = dN[size, gp, pp, a]
     if tangent and built[1] != built[0]:
         built[1] = built[0]
         for a in range(12):
@@ -337,10 +345,10 @@ def _curvature(kap, zeta, nn, jn, ds, s, sp, J6, p, gv):
 @_jit()
 def _resultants(res, e, W, A, B, D, n_e, m_e, eps, kap):
     """At every point res = (N, M) = dpsi/d(eps, kappa) with the piezo resultants n_e, m_e; returns
-    the element's strain + piezo energy sum_g w psi."""
-    en = 0.0
+    the element's strain + piezo energy sum_g w psi and its strain energy alone."""
+    en = strain = 0.0
     for gp in range(eps.shape[0]):
-        val = 0.0
+        val = piezo = 0.0
         for r in range(3):
             ae = A[e, r, 0] * eps[gp, 0] + A[e, r, 1] * eps[gp, 1] + A[e, r, 2] * eps[gp, 2]
             bk = B[e, r, 0] * kap[gp, 0] + B[e, r, 1] * kap[gp, 1] + B[e, r, 2] * kap[gp, 2]
@@ -348,10 +356,11 @@ def _resultants(res, e, W, A, B, D, n_e, m_e, eps, kap):
             dk = D[e, r, 0] * kap[gp, 0] + D[e, r, 1] * kap[gp, 1] + D[e, r, 2] * kap[gp, 2]
             res[gp, r] = ae - bk - n_e[e, r]
             res[gp, 3 + r] = dk - be + m_e[e, r]
-            val += (0.5 * eps[gp, r] * ae - eps[gp, r] * bk + 0.5 * kap[gp, r] * dk - eps[gp, r] * n_e[e, r]
-                    + kap[gp, r] * m_e[e, r])
-        en += W[e, gp] * val
-    return en
+            val += 0.5 * eps[gp, r] * ae - eps[gp, r] * bk + 0.5 * kap[gp, r] * dk
+            piezo += kap[gp, r] * m_e[e, r] - eps[gp, r] * n_e[e, r]
+        en += W[e, gp] * (val + piezo)
+        strain += W[e, gp] * val
+    return en, strain
 
 
 @_jit()
@@ -559,56 +568,55 @@ def _work(G, S):
 
 
 @_jit()
-def _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-             work, built, dNf):
-    """energy[e], f[e] and (if tangent) K[e] of one element; the work arrays (:func:`_work`) are
-    overwritten (dNt and dNa are kept while the element they were made for, built[0] and built[1],
-    has the same dN)."""
-    Hp, dNa, dNt, U, Pv, Gv, gv, J6, jn, eps, kap, zeta, nn, res, ds, s, sp, C6, CJ, H, dT, X, dps = work
+def _elements(order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
+    """energy[e] (total and strain), f[e] (mode FORCE or TANGENT) and K[e] (TANGENT) of the elements e in
+    ``order``, element e of size group[e] (dN = model.dN_size), in one thread.  The work arrays
+    (:func:`_work`) are unpacked once for all (per element: 1.5 us of 6 of the residual, measured) and
+    overwritten element after element; dNt and dNa are kept while the size they were made for, built[0]
+    and built[1], is the element's."""
+    Hp, dNa, dNt, U, Pv, Gv, gv, J6, jn, eps, kap, zeta, nn, res, ds, s, sp, C6, CJ, H, dT, X, dps = _work(W.shape[1], cs.shape[1])
+    built = -np.ones(2, dtype=np.int64)
     G = W.shape[1]
     n = _padded(G)
     p = 3.0 if form == 0 else 1.0
-    _section_matrix(C6, e, A, B, D)
-    _shape_tables(e, tangent, dN, dNf, G, n, dNt, dNa, built)
-    _local_state(gv, e, qe, dNt, Gv, G, n)
-    _membrane(eps, J6, gv)
-    if form == 2:
-        _curvature_linear(kap, zeta, nn, e, gv, n0)
-    else:
-        _curvature(kap, zeta, nn, jn, ds, s, sp, J6, p, gv)
-    en = _resultants(res, e, W, A, B, D, n_e, m_e, eps, kap)
-    fe = f[e]
-    _force(fe, Pv, dps, e, W, res, J6, zeta, nn, dNt, G, n)
-    _sensor_charge(fe, e, W, cs, zs, ks, phie, mv, eps, kap)
-    area = 0.0
-    for gp in range(G):
-        area += W[e, gp]
-    energy[e] = en + w_elec[e] * area
-    if not tangent:
-        return
-    _hessians(Hp, H, CJ, dT, X, form, p, e, W, C6, J6, res, gv, zeta, nn, jn, ds, s, sp, G, n)
-    _sensor_coupling(Pv, e, W, cs, zs, mv, J6, zeta, nn, G, n)
-    Ke = K[e]
-    _chain(Ke, U, dNa, dNt, Hp, n)
-    _sensor_blocks(Ke, e, dNt, Pv, ks, area, n)
+    for e in order:
+        _section_matrix(C6, e, A, B, D)
+        _shape_tables(group[e], mode == TANGENT, dN, G, n, dNt, dNa, built)
+        _local_state(gv, e, qe, dNt, Gv, G, n)
+        _membrane(eps, J6, gv)
+        if form == 2:
+            _curvature_linear(kap, zeta, nn, e, gv, n0)
+        else:
+            _curvature(kap, zeta, nn, jn, ds, s, sp, J6, p, gv)
+        en, strain = _resultants(res, e, W, A, B, D, n_e, m_e, eps, kap)
+        area = 0.0
+        for gp in range(G):
+            area += W[e, gp]
+        energy[e, 0] = en + w_elec[e] * area
+        energy[e, 1] = strain
+        if mode == ENERGY:
+            continue
+        fe = f[e]
+        _force(fe, Pv, dps, e, W, res, J6, zeta, nn, dNt, G, n)
+        _sensor_charge(fe, e, W, cs, zs, ks, phie, mv, eps, kap)
+        if mode != TANGENT:
+            continue
+        _hessians(Hp, H, CJ, dT, X, form, p, e, W, C6, J6, res, gv, zeta, nn, jn, ds, s, sp, G, n)
+        _sensor_coupling(Pv, e, W, cs, zs, mv, J6, zeta, nn, G, n)
+        Ke = K[e]
+        _chain(Ke, U, dNa, dNt, Hp, n)
+        _sensor_blocks(Ke, e, dNt, Pv, ks, area, n)
 
 
 @_jit()
-def _serial(order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
-    work = _work(W.shape[1], cs.shape[1])
-    built = -np.ones(2, dtype=np.int64)
-    for e in order:
-        _element(e, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K,
-                 work, built, dN.reshape(dN.size))
+def _serial(order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
+    _elements(order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K)
 
 
 @_jit(parallel=True)
-def _parallel(chunks, order, form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
+def _parallel(chunks, order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
               energy, f, K):
     E = qe.shape[0]
     for c in numba.prange(chunks):
-        work = _work(W.shape[1], cs.shape[1])
-        built = -np.ones(2, dtype=np.int64)
-        for k in range(c * E // chunks, (c + 1) * E // chunks):
-            _element(order[k], form, tangent, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv,
-                     energy, f, K, work, built, dN.reshape(dN.size))
+        _elements(order[c * E // chunks:(c + 1) * E // chunks], group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e,
+                  cs, zs, ks, phie, w_elec, mv, energy, f, K)

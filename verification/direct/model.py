@@ -77,18 +77,22 @@ class Model:
         return sum(self.follower_groups.values(), np.zeros(self.mesh.num_elements))
 
     # The basis at the Gauss points is computed on first use (the FEniCSx back end, which tabulates
-    # its own, never builds it: 76 floats per point, ~30 kB per element with 5 x 5 points).
+    # its own, never builds it: 76 floats per point, ~30 kB per element with 5 x 5 points).  It is
+    # tabulated once per element size (l, w): elements of one size share their table (``size_group``),
+    # which the compiled kernels use to lay out their vectors of dN once per size instead of comparing tables.
     @functools.cached_property
     def _basis(self):
         mesh, E = self.mesh, self.mesh.num_elements
         xi, eta, wq = shape.gauss_rule_square(self.quadrature)
-        tab = shape.tabulate(xi, eta, mesh.l, mesh.w)
+        sizes, group = np.unique(np.stack([mesh.l, mesh.w], axis=1), axis=0, return_inverse=True)
+        group = group.reshape(-1).astype(np.int64)
+        tab = shape.tabulate(xi, eta, sizes[:, 0], sizes[:, 1])
         W = wq[None, :] * (mesh.l * mesh.w)[:, None]
-        dN = np.stack([tab[d] for d in DERIVS], axis=2)
+        dN_size = np.stack([tab[d] for d in DERIVS], axis=2)
         qe0 = self.q0[self.element_dofs()].reshape(E, 12, 3)
-        n0 = np.cross(np.einsum("ega,eai->egi", tab["x"], qe0), np.einsum("ega,eai->egi", tab["y"], qe0))
+        n0 = np.cross(np.einsum("ega,eai->egi", tab["x"][group], qe0), np.einsum("ega,eai->egi", tab["y"][group], qe0))
         n0 /= np.linalg.norm(n0, axis=-1, keepdims=True)
-        return W, tab[""], dN, n0
+        return W, tab[""][group], dN_size[group], n0, dN_size, group
 
     @property
     def W(self):
@@ -109,6 +113,16 @@ class Model:
     def n0(self):
         """(E, G, 3) undeformed unit normal."""
         return self._basis[3]
+
+    @property
+    def dN_size(self):
+        """(number of element sizes, G, 5, 12): dN of each element size; dN[e] = dN_size[size_group[e]]."""
+        return self._basis[4]
+
+    @property
+    def size_group(self):
+        """(E,) int64: the element size (l, w) of each element, an index into dN_size."""
+        return self._basis[5]
 
     @property
     def num_q(self):
@@ -207,6 +221,14 @@ def strain_energy(model, qe):
     A, B, D = (X[:, None] for X in (model.A, model.B, model.D))
     zero = np.zeros(eps.shape)
     return np.sum(model.W * psi(eps, kap, A, B, D, zero, zero)[0], 1)
+
+
+def element_energies(model, qe, phie, lam, act=None):
+    """(energy (E,), strain energy (E,)) of every element: the energy of :func:`element_kernels` (strain and
+    piezo enthalpy) and :func:`strain_energy`'s part of it, without the forces (compiled: one pass)."""
+    if kernels_numba.enabled():
+        return kernels_numba.element_energies(model, qe, phie, lam, act)
+    return element_kernels(model, qe, phie, lam, tangent=False, act=act)[0], strain_energy(model, qe)
 
 
 def local_state(model, qe):
@@ -359,7 +381,7 @@ class System:
     def energy(self, u, lam, act=None, f_ext=None):
         """Pi(u) at load factor lam, or with actuator resultants ``act`` and full nodal forces ``f_ext``."""
         qe, phie = self.element_state(u)
-        e, _, _ = element_kernels(self.model, qe, phie, lam, tangent=False, act=act)
+        e = element_energies(self.model, qe, phie, lam, act=act)[0]
         q, _ = self.split(u)
         return e.sum() - (lam * self.model.f_ext if f_ext is None else f_ext) @ q
 

@@ -7,7 +7,7 @@ from formulation.physics.scene import parse_scene
 from meshes.structured import grid_mesh
 from tests.scene_data import piezo_plate
 from verification.direct import kernels_numba
-from verification.direct.model import System, build_model, element_kernels, strain_energy
+from verification.direct.model import System, build_model, element_energies, element_kernels, strain_energy
 
 pytest.importorskip("numba")
 
@@ -113,6 +113,22 @@ def test_newton_residual_agrees_on_the_assembled_system(scene):
     assert abs(e1 - e0) <= TOL * abs(e0)
     assert np.abs(R1 - R0).max() <= TOL * np.abs(R0).max()
     assert abs(K1 - K0).max() <= TOL * abs(K0).max()
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_energies_in_one_pass(scene, graded_mesh, form):
+    """element_energies (the records' and the energy scheme's pass without forces): the NumPy reference's
+    energy and strain energy, on two element sizes, with sensors and actuators."""
+    model = build_model(scene, mesh=graded_mesh, form=form)
+    assert len(model.dN_size) > 1
+    qe, phie = random_state(model, 7)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ANCF_KERNEL", "numpy")
+        ref = element_energies(model, qe, phie, 0.7)
+    new = kernels_numba.element_energies(model, qe, phie, 0.7)
+    assert np.abs(ref[0] - ref[1]).max() > 1e3 * TOL * np.abs(ref[1]).max()  # the piezo part shows at TOL
+    for r, n in zip(ref, new, strict=True):
+        assert np.abs(n - r).max() < TOL * np.abs(r).max()
 
 
 @pytest.mark.parametrize("form", FORMS)

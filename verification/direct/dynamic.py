@@ -95,6 +95,10 @@ class DirectDynamics:
         # mass (zero rows for the voltages, which have no inertia) and Rayleigh damping, on the
         # assembler's pattern (every matrix of this system has its indptr / indices)
         self.M = system.matrix(element_mass(model))
+        # for the products M x: without the stored zeros (M = m (x) I3 couples no two components: 2/3 of the
+        # pattern; the same sums, 0.074 -> 0.03 ms per product on case 4)
+        self.M_product = self.M.copy()
+        self.M_product.eliminate_zeros()
         self.C = None
         if an.rayleigh_alpha or an.rayleigh_beta:
             K0 = system.residual(system.initial(), 0.0)[1]
@@ -152,7 +156,7 @@ class DirectDynamics:
         return abs(self.K) @ x
 
     def mass_times(self, x):
-        return self.M @ x
+        return self.M_product @ x
 
     def damping_times(self, x):
         return self.C @ x
@@ -175,7 +179,7 @@ class DirectDynamics:
         return np.concatenate([self.loads.forces(t)[self.system.free], np.zeros(self.num_phi)])
 
     def record(self, t, u, v):
-        return {"t": t, "u": u.copy(), **energies(self.system, self.loads, u, v, self.M, t)}
+        return {"t": t, "u": u.copy(), **energies(self.system, self.loads, u, v, self.M_product, t)}
 
 
 def solve_dynamic(scene, model=None, progress=True, stream=sys.stderr, initial_state=None):

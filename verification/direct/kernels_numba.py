@@ -190,19 +190,38 @@ def _fmadd(out, oo, x, xo, y, yo, n):
 
 
 @_jit(fastmath=_FAST)
-def _scale(out, oo, a, x, xo, n):
-    """out[oo:oo+n] = a x[xo:xo+n]."""
-    oo, xo = _u64(oo), _u64(xo)
-    for k in range(_u64(n)):
-        out[oo + k] = a * x[xo + k]
+def _comb4(out, oo, c0, c1, c2, c3, x, xo, n, first):
+    """out[oo:oo+n] = (first) or += (not first) c0 x[xo:xo+n] + c1 x[xo+n:xo+2n] + c2 x[xo+2n:xo+3n]
+    + c3 x[xo+3n:xo+4n]: four terms per pass over out (against one per pass: 1.15 -> 0.58 us per element
+    for the 36 terms of g = dN qe, measured on case 4)."""
+    oo, n = _u64(oo), _u64(n)
+    x0 = _u64(xo)
+    x1 = x0 + n  # offsets in uint64 only: int64 + uint64 is a float64 in Numba
+    x2 = x1 + n
+    x3 = x2 + n
+    if first:
+        for k in range(n):
+            out[oo + k] = c0 * x[x0 + k] + c1 * x[x1 + k] + c2 * x[x2 + k] + c3 * x[x3 + k]
+    else:
+        for k in range(n):
+            out[oo + k] += c0 * x[x0 + k] + c1 * x[x1 + k] + c2 * x[x2 + k] + c3 * x[x3 + k]
 
 
 @_jit(fastmath=_FAST)
-def _axpy(out, oo, a, x, xo, n):
-    """out[oo:oo+n] += a x[xo:xo+n]."""
-    oo, xo = _u64(oo), _u64(xo)
-    for k in range(_u64(n)):
-        out[oo + k] += a * x[xo + k]
+def _dot3(out, oo, x, xo, y, yo, n):
+    """out[oo + i] = x[xo:xo+n] . y[yo+i n:yo+(i+1) n] for i < 3: x read once for three dots (0.73 -> 0.38 us
+    per element for the 36 dots of the force, measured on case 4)."""
+    n = _u64(n)
+    x0, y0 = _u64(xo), _u64(yo)
+    y1 = y0 + n
+    y2 = y1 + n
+    a0 = a1 = a2 = 0.0
+    for k in range(n):
+        d = x[x0 + k]
+        a0 += d * y[y0 + k]
+        a1 += d * y[y1 + k]
+        a2 += d * y[y2 + k]
+    out[oo], out[oo + 1], out[oo + 2] = a0, a1, a2
 
 
 @_jit(fastmath=_FAST)
@@ -267,9 +286,8 @@ def _local_state(gv, e, qe, dNt, Gv, G, n):
     """g = dN qe at every point: Gv[i, p G + g] = g_(p i) at point g (vectors over (p, g)), and
     gv[g] = the 5 x 3 rows (r_x, r_y, r_xx, r_yy, r_xy) of point g."""
     for i in range(3):
-        _scale(Gv, i * n, qe[e, 0, i], dNt, 0, n)
-        for a in range(1, 12):
-            _axpy(Gv, i * n, qe[e, a, i], dNt, a * n, n)
+        for a in range(0, 12, 4):
+            _comb4(Gv, i * n, qe[e, a, i], qe[e, a + 1, i], qe[e, a + 2, i], qe[e, a + 3, i], dNt, a * n, n, a == 0)
     for gp in range(G):
         for k in range(5):
             for i in range(3):
@@ -380,8 +398,7 @@ def _force(fe, Pv, dps, e, W, res, J6, zeta, nn, dNt, G, n):
             for i in range(3):
                 Pv[i * n + pp * G + gp] = dps[3 * pp + i]
     for a in range(12):
-        for i in range(3):
-            fe[3 * a + i] = _dot(dNt, a * n, Pv, i * n, n)
+        _dot3(fe, 3 * a, dNt, a * n, Pv, 0, n)
 
 
 @_jit()

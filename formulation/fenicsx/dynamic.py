@@ -31,6 +31,17 @@ __all__ = ["DynamicError", "FenicsxDynamicResult", "FenicsxDynamics", "LinearSol
 
 OPTIONS_PREFIX = "ancf_dyn_"
 SUBSET = PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN
+SAME = PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+
+
+def axpy_structure(comm, Y, X):
+    """The structure flag of Y.axpy(a, X): SAME_NONZERO_PATTERN when X has Y's pattern on every rank, else
+    SUBSET_NONZERO_PATTERN.  The mass and damping forms are assembled on the tangent's sparsity, so the
+    patterns agree: a SAME axpy is one BLAS axpy on the values (case 4: 0.026 ms, against 1.07 ms for SUBSET,
+    which merges the rows; 397 refreshes)."""
+    (iy, jy, _), (ix, jx, _) = Y.getValuesCSR(), X.getValuesCSR()
+    same = bool(np.array_equal(iy, ix) and np.array_equal(jy, jx))
+    return SAME if comm.allreduce(same, op=MPI.LAND) else SUBSET
 
 
 @dataclass
@@ -96,6 +107,7 @@ class FenicsxDynamics:
         self.inertia_free = np.asarray(dyn.inertia_free_rows) - self.x.getOwnershipRange()[0]  # local indices
         self.has_voltages = self.sum(len(dyn.phi_rows)) > 0
         self.K = None  # the effective tangent (the KSP's operator)
+        self.structure = None  # of the axpys of M and C into K (axpy_structure), from the first K
 
     def _vec(self, array, vec):
         vec.setArray(array)
@@ -113,10 +125,13 @@ class FenicsxDynamics:
         self.dyn.residual(x, t, self.R)
         if tangent is not None:
             self.K = self.dyn.tangent(x, t, self.K)
+            if self.structure is None:
+                flags = {axpy_structure(self.comm, self.K, A) for A in (self.M, self.C) if A is not None}
+                self.structure = SAME if flags == {SAME} else SUBSET
             self.K.scale(tangent.k)
-            self.K.axpy(tangent.m, self.M, structure=SUBSET)
+            self.K.axpy(tangent.m, self.M, structure=self.structure)
             if self.C is not None:
-                self.K.axpy(tangent.c, self.C, structure=SUBSET)
+                self.K.axpy(tangent.c, self.C, structure=self.structure)
         return self.R.getArray().copy()
 
     def internal_energy(self, u, t):

@@ -139,20 +139,26 @@ class DynamicProblem:
         return {"kinetic": float(kinetic), "strain": float(strain), "electric": float(total - strain)}
 
     def record(self, t, u, v):
-        """What a recorded time keeps: energies, output points, sensor voltages and this rank's unknowns "u"
-        (the field files' states are evaluated from them when they are written, :func:`write_dynamic_fields`:
-        evaluating the sampled strains at every record cost case 4 2 ms per step, 12 % of its time loop)."""
+        """What a recorded time keeps: energies and this rank's unknowns "u".  The output points, sensor
+        voltages (:func:`dynamic_result_of`) and field files' states (:func:`write_dynamic_fields`) are
+        evaluated from "u" after the run: at every record the strains cost case 4 2 ms per step (12 % of its
+        time loop), the points and voltages 0.53 ms (5 %)."""
         self.set_loads(t)
-        p = self.problem
-        return {"t": t, **self.energies(u, v), "points": p.point_displacements(u, [q.at for q in self.scene.outputs]),
-                "sensor_voltages": p.sensor_voltages(u), "u": u.getArray(readonly=True).copy()}
+        return {"t": t, **self.energies(u, v), "u": u.getArray(readonly=True).copy()}
 
 
 # --------------------------------------------------------------------------- result and files
 def dynamic_result_of(scene, res, timing):
     """The result dict of a (possibly partial) dynamic run, in the direct back end's shape."""
     problem = res.problem
-    history = [history_entry(rec["t"], scene, rec["points"], rec["sensor_voltages"], rec) for rec in res.records]
+    x = problem.new_residual_vector()
+    at = [q.at for q in scene.outputs]
+
+    def entry(rec):  # the outputs of a record from its unknowns (collective)
+        x.setArray(rec["u"])
+        return history_entry(rec["t"], scene, problem.point_displacements(x, at), problem.sensor_voltages(x), rec)
+
+    history = [entry(rec) for rec in res.records]
     extra = {"mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
     return dynamic_result_dict(scene, "fenicsx", problem, problem.nf, history, res, timing, extra)
 

@@ -150,3 +150,27 @@ def test_two_ranks_give_the_serial_history(tmp_path):
     ser, ok = run_fenicsx(load_scene(SCENE, COARSE), progress=False)
     assert ok
     assert_same_history(ser, par, rtol=1e-8)
+
+
+def test_axpy_structure_says_same_only_for_the_same_pattern():
+    """K_eff = k K + m M + c C: SAME_NONZERO_PATTERN (one BLAS axpy on the values) only when M has K's
+    pattern; another pattern (a diagonal M) gets SUBSET; both axpys give K + m M entry by entry."""
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from formulation.fenicsx.dynamic import SAME, SUBSET, axpy_structure
+
+    def aij(dense):
+        import scipy.sparse as sp
+        A = sp.csr_matrix(dense)
+        return PETSc.Mat().createAIJ(size=A.shape, csr=(A.indptr, A.indices, A.data), comm=PETSc.COMM_SELF)
+
+    K = np.array([[4.0, 1.0, 0.0], [1.0, 5.0, 2.0], [0.0, 2.0, 6.0]])
+    M_same = np.array([[1.0, 0.5, 0.0], [0.5, 2.0, 0.3], [0.0, 0.3, 1.5]])
+    M_sub = np.diag([1.0, 2.0, 3.0])
+    assert axpy_structure(MPI.COMM_SELF, aij(K), aij(M_same)) == SAME
+    assert axpy_structure(MPI.COMM_SELF, aij(K), aij(M_sub)) == SUBSET
+    for M in (M_same, M_sub):
+        Kp = aij(K)
+        Kp.axpy(7.0, aij(M), structure=axpy_structure(MPI.COMM_SELF, Kp, aij(M)))
+        assert np.abs(Kp.convert("dense").getDenseArray() - (K + 7.0 * M)).max() <= 1e-15 * np.abs(K + 7.0 * M).max()

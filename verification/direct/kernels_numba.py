@@ -1,9 +1,9 @@
 """Compiled element kernels (Numba) of the direct back end: the same energy, force and tangent as
-the NumPy reference :func:`verification.direct.model.element_kernels`, 5-8x faster with the
-tangent (50-80 us per element with 5 x 5 Gauss points on the 2-core reference machine), ~10 us
-per element for energy and force alone.
+the NumPy reference :func:`verification.direct.model.element_kernels`, 5-8x faster.  Measured on case 4
+(96 elements, 5 x 5 Gauss points, one core of the 2-core reference machine): 58 us per element with the
+tangent, 4.6 us for energy and force, 3.4 us for the energies alone (:func:`element_energies`).
 
-Selection: :func:`verification.direct.model.element_kernels` (and ``strain_energy``) dispatch
+Selection: :func:`verification.direct.model.element_kernels` (and ``element_energies``, ``strain_energy``) dispatch
 here when Numba is importable.  The environment variable ``ANCF_KERNEL`` chooses explicitly
 (read at every call):
 

@@ -115,15 +115,18 @@ def fine_tip():
     return tip_history(forced(time_step=PERIOD / 640), "direct")[1]
 
 
-#: tolerance -> measured error / tolerance (direct; FEniCSx: 0.098 and 0.41, its steps differ near the thresholds)
-ADAPTIVE = {1e-1: 0.11, 1e-2: 0.44}
+#: tolerance -> a representative error / tolerance.  The step sequence from rest is decided where the error
+#: estimate and its scale, |q_{n+1} - q_n|, are both near round-off, so a round-off change of the same
+#: computation gives another sequence: measured 0.15-0.23 (72-264 steps) and 0.31-0.44 over the two back ends,
+#: Debian 12 and 13, and the direct kernel's summation order before and after issue 15
+ADAPTIVE = {1e-1: 0.2, 1e-2: 0.4}
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_adaptive_steps_keep_the_error_below_the_tolerance(backend, fine_tip):
-    """max |u_tip - u_fine| / max |u_fine| over the recorded times: below the tolerance (0.11 and 0.44 of it,
-    measured), and not far below it: within a factor 3 below to 2 above the measured ratio (the step control
-    follows the tolerance, not a fixed step)."""
+    """max |u_tip - u_fine| / max |u_fine| over the recorded times: below the tolerance (0.15-0.44 of it,
+    measured, ADAPTIVE), and not far below it: within a factor 3 below to 2 above the representative ratio
+    (the step control follows the tolerance, not a fixed step)."""
     errors = {}
     for tol, ratio in ADAPTIVE.items():
         t, uz, result = tip_history(forced(time_step=PERIOD / 10, adaptive=True, error_tolerance=tol), backend)

@@ -136,6 +136,15 @@ def strain_energy(model, qe, parallel=None):
     return _run(model, qe, none, zero, zero, np.zeros(E), none, none, none, ENERGY, parallel)[0][:, 1]
 
 
+def scatter_add(slot, keep, values, size):
+    """out[slot[k]] += values[keep[k]] in the order of k, out of length ``size``: np.bincount(slot,
+    weights=values[keep], minlength=size) in one pass, the same sums in the same order (case 4's tangent:
+    0.33 -> 0.1 ms, measured)."""
+    out = np.zeros(size)
+    _scatter(out, slot, keep, _arr(values))
+    return out
+
+
 def _run(model, qe, phie, n_e, m_e, w_elec, cs, zs, ks, mode, parallel):
     """(energy (E, 2): total and strain energy; f (E, 36 + S), rows unset for ENERGY; K or None)."""
     if parallel is None:
@@ -232,6 +241,12 @@ def _dot(x, xo, y, yo, n):
     for k in range(_u64(n)):
         acc += x[xo + k] * y[yo + k]
     return acc
+
+
+@_jit()
+def _scatter(out, slot, keep, values):
+    for k in range(keep.shape[0]):
+        out[slot[k]] += values[keep[k]]
 
 
 @_jit()

@@ -323,11 +323,18 @@ class Assembler:
         self.vkeep = np.flatnonzero(index.ravel() >= 0)
         self.vslot = index.ravel()[self.vkeep]
 
+    @staticmethod
+    def _sum(slot, keep, values, size):
+        """out[slot[k]] += values.ravel()[keep[k]]: compiled when the kernels are, else by bincount."""
+        if kernels_numba.enabled():
+            return kernels_numba.scatter_add(slot, keep, values.reshape(-1), size)
+        return np.bincount(slot, weights=values.ravel()[keep], minlength=size)
+
     def vector(self, fe):
-        return np.bincount(self.vslot, weights=fe.ravel()[self.vkeep], minlength=self.size)
+        return self._sum(self.vslot, self.vkeep, fe, self.size)
 
     def matrix(self, Ke):
-        data = np.bincount(self.slot, weights=Ke.ravel()[self.keep], minlength=len(self.indices))
+        data = self._sum(self.slot, self.keep, Ke, len(self.indices))
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.size, self.size))
 
 

@@ -140,3 +140,16 @@ def test_strain_energy(scene, graded_mesh, form):
         ref = strain_energy(model, qe)
     new = kernels_numba.strain_energy(model, qe)
     assert np.abs(new - ref).max() < TOL * np.abs(ref).max()
+
+
+def test_scatter_add_is_bincount(scene):
+    """The compiled assembly sum (Assembler.matrix / vector) is np.bincount's, bitwise: the same sums in the
+    same order, on the assembler's real slots (the tangent of a random state)."""
+    model = build_model(scene, form="exact")
+    system = System(model, reduced=True)
+    qe, phie = random_state(model, 8)
+    _, fe, Ke = kernels_numba.element_kernels(model, qe, phie, 0.7)
+    a = system.assembler
+    for slot, keep, values, size in ((a.slot, a.keep, Ke, len(a.indices)), (a.vslot, a.vkeep, fe, a.size)):
+        ref = np.bincount(slot, weights=values.ravel()[keep], minlength=size)
+        assert np.array_equal(kernels_numba.scatter_add(slot, keep, values.reshape(-1), size), ref)

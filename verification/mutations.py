@@ -59,6 +59,7 @@ FAST_TESTS = (
     "tests/verification/direct/test_kernels.py",
     "tests/verification/direct/test_direct_model.py",
     "tests/formulation/fenicsx/test_fenicsx.py::test_residual_tangent_energy_match_direct_at_random_state",
+    "tests/formulation/fenicsx/test_fenicsx.py::test_sorted_whole_row_insertion_only_where_rows_are_whole",
     "tests/verification/test_verification.py",
     "tests/verification/direct/test_dynamics.py",
     "tests/formulation/algorithms/test_tangent_reuse.py",

@@ -231,6 +231,13 @@ def cell_dofs(space, cell):
     return (bs * dofs[:, None] + np.arange(bs)[None, :]).ravel() if bs > 1 else dofs
 
 
+def one_cell_kernel(form):
+    """True when a compiled form has cell integrals only, over one subdomain id: one element tensor per cell
+    (the same attribute names in dolfinx 0.5 and 0.9, on the C++ form)."""
+    cpp = getattr(form, "_cpp_object", form)
+    return set(cpp.integral_types) == {fem.IntegralType.cell} and len(cpp.integral_ids(fem.IntegralType.cell)) == 1
+
+
 # --------------------------------------------------------------------------- forms and vectors
 @contextlib.contextmanager
 def quiet_build():

@@ -63,6 +63,21 @@ def jit_defaults():
                                         f"-DANCF_CPU_{host_cpu_tag()}"]}
 
 
+def whole_sorted_rows(comm, space, form):
+    """Whether each owned cell's element matrix of ``form`` fills whole rows of its matrix, columns ascending:
+    one rank, one element tensor per cell, every local DOF in exactly one cell, each cell's DOFs ascending.
+    The plate space is cell-wise (the unknown map P joins the cells), so this holds for it; PETSc's
+    MAT_SORTED_FULL then copies each row's values instead of searching its columns (case 3b: the
+    tangent's assembly 63 -> 48.5 us per element, the same matrix bitwise).  MPI matrices ignore the
+    option: False on more than one rank."""
+    if comm.size > 1 or not fc.one_cell_kernel(form):
+        return False
+    dofs = np.array([fc.cell_dofs(space, c) for c in range(fc.num_owned_cells(space.mesh))])
+    n_local = space.dofmap.index_map.size_local * space.dofmap.index_map_bs
+    return bool(dofs.size == n_local and np.all(np.diff(dofs, axis=1) > 0)
+                and np.array_equal(np.bincount(dofs.ravel(), minlength=n_local), np.ones(n_local, dtype=np.int64)))
+
+
 def form_contents(comm, form, sections):
     """The FormContents a scene needs, the same on every rank: its largest number of sensor layers in one
     cell, whether any cell has an actuator, whether any cell has B != 0 (exactly: a symmetric stack's B
@@ -115,6 +130,9 @@ class PlateProblem:
         self._Pi_form = None
         self._b = fem.petsc.create_vector(self.R_form)
         self._A = fem.petsc.create_matrix(self.K_form)
+        self.sorted_rows = whole_sorted_rows(self.comm, self.V, self.K_form)
+        if self.sorted_rows:
+            self._A.setOption(PETSc.Mat.Option.SORTED_FULL, True)
         self._x = self.P.createVecLeft()
         self._located = {}  # point -> (local cell, reference coordinates) or None
         self.load_groups = self._point_loads()

@@ -182,6 +182,27 @@ def test_residual_tangent_energy_match_direct_at_random_state(form):
     assert problem.energy(uv, lam) == pytest.approx(system.energy(u, lam), rel=1e-10)
 
 
+def test_sorted_whole_row_insertion_only_where_rows_are_whole():
+    """The tangent's MAT_SORTED_FULL insertion (each cell's element matrix fills whole rows): on for the
+    cell-wise plate space, where it assembles bitwise the matrix of the usual insertion; off for a
+    continuous space, whose rows gather several cells (the option would keep only the last cell's)."""
+    from formulation.fenicsx.problem import whole_sorted_rows
+
+    problem = PlateProblem(parse_scene(piezo_plate(mesh={"nx": 6, "ny": 4})))
+    assert problem.sorted_rows
+    rng = np.random.default_rng(3)
+    u = problem.initial()
+    u.array[:] += 1e-3 * rng.standard_normal(u.array.size)
+    problem.tangent(u, 1.0)
+    ref = fem.petsc.create_matrix(problem.K_form)
+    fem.petsc.assemble_matrix(ref, problem.K_form)
+    ref.assemble()
+    assert np.array_equal(to_scipy(problem._A).toarray(), to_scipy(ref).toarray())
+    P1 = fc.function_space(problem.dmesh, fc.standard_element("Lagrange", 1))
+    mass = fc.compile_form(ufl.TrialFunction(P1) * ufl.TestFunction(P1) * ufl.dx)[0]
+    assert not whole_sorted_rows(MPI.COMM_WORLD, P1, mass)
+
+
 # --------------------------------------------------------------------------- static solves
 @pytest.mark.parametrize("form", FORMS)
 @pytest.mark.parametrize("case", sorted(COARSE))

@@ -118,24 +118,13 @@ class DynamicProblem:
 
     def energies(self, u, v):
         """Kinetic, strain and electric (enthalpy minus strain) energy, as verification.direct.dynamic.energies
-        (the loads must be set to the state's time).  Strain: the potential's form with the piezo data zeroed."""
-        p = self.problem
+        (the loads must be set to the state's time).  Strain and int [psi + w_el] dA (no point loads) come from
+        one assembly (PlateProblem.energy_parts; two assemblies of the potential, the second with the piezo
+        data zeroed, cost case 4 0.37 ms more per record)."""
         Mv = self.M.createVecLeft()
         self.M.mult(v, Mv)
         kinetic = 0.5 * v.dot(Mv)
-        total = p.internal_energy(u, 1.0)  # int [psi + w_el] dA (no point loads)
-        saved = {}
-        for name in ("n_act", "m_act", "w_act", "cs", "ks"):
-            func = getattr(p.data, name)
-            if func is None:  # no sensor slots
-                continue
-            saved[name] = func.x.array.copy()
-            func.x.array[:] = 0.0
-        try:
-            strain = p.internal_energy(u, 1.0)
-        finally:
-            for name, arr in saved.items():
-                getattr(p.data, name).x.array[:] = arr
+        strain, total = self.problem.energy_parts(u, 1.0)
         return {"kinetic": float(kinetic), "strain": float(strain), "electric": float(total - strain)}
 
     def record(self, t, u, v):

@@ -120,6 +120,7 @@ class PlateProblem:
         self.n_gauss = scene.analysis.quadrature
         terms = {"actuators": self.contents.actuators, "coupling": self.contents.coupling}
         self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
+        self._energy_parts = (lambda: up.energy_parts(self.u, self.data, self.form, self.n_gauss, self.slots, **terms))
         R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
         if scene.has_follower:  # no potential: the residual gains its work, the tangent its derivative
             R_follower = loads.follower_residual(self.u, self.follower_pressure, self.data.lam, self.n_gauss)
@@ -127,7 +128,7 @@ class PlateProblem:
             K = K + ufl.derivative(R_follower, self.u, ufl.TrialFunction(self.V))
         self.R_form = self._compile(R, "residual")
         self.K_form = self._compile(K, "tangent")
-        self._Pi_form = None
+        self._Pi_form = self._parts = None  # compiled on first use
         self._b = fem.petsc.create_vector(self.R_form)
         self._A = fem.petsc.create_matrix(self.K_form)
         self.sorted_rows = whole_sorted_rows(self.comm, self.V, self.K_form)
@@ -323,6 +324,20 @@ class PlateProblem:
             self._Pi_form = self._compile(self.Pi, "energy")
         self.set_state(u, lam)
         return self.comm.allreduce(fem.assemble_scalar(self._Pi_form), op=MPI.SUM)
+
+    def energy_parts(self, u, lam):
+        """(strain energy, int [psi + w_el] dA) at (u, lam) in one assembly (ufl_plate.energy_parts), summed
+        over the ranks; its form is compiled on first use."""
+        if self._parts is None:
+            form = self._compile(self._energy_parts(), "energy_parts")
+            self._parts = (form, fem.petsc.create_vector(form))
+        form, vec = self._parts
+        self.set_state(u, lam)
+        with vec.localForm() as loc:
+            loc.set(0.0)
+        fem.petsc.assemble_vector(vec, form)  # each owned cell writes its own two entries: no ghost update
+        strain, total = vec.getArray(readonly=True).reshape(-1, 2).sum(axis=0)
+        return self.comm.allreduce(float(strain), op=MPI.SUM), self.comm.allreduce(float(total), op=MPI.SUM)
 
     # ------------------------------------------------------------------ post-processing
     def gather(self, vec):

@@ -324,6 +324,24 @@ def internal_potential(u, data, form, n, slots, actuators=True, coupling=True):
     return energy_density(u, data, form, slots, actuators, coupling) * gauss_measure(u.function_space.mesh, n)
 
 
+def energy_parts(u, data, form, n, slots, actuators=True, coupling=True):
+    """The strain energy and Pi_int in one form (one kernel pass; the dynamic records need both):
+    L(v) = int [psi_strain v_0 + (psi + w_el) v_1] dA with v in a two-component DG0 space, so a cell's two
+    entries are its strain energy and its part of Pi_int (their sums over the cells are the two energies)."""
+    mesh = u.function_space.mesh
+    r, phi = position(u)
+    S = Strains(r, form)
+    eps, kap = S.eps(), S.kappa()
+    B = data.B if coupling else None
+    n_e, m_e = piezo_resultants(data, phi, slots, actuators)
+    # psi_strain = 1/2 eps.A eps - eps.B kappa + 1/2 kappa.D kappa (the piezo data zero)
+    strain = psi(eps, kap, data.A, B, data.D, None, None)
+    # psi + w_el: the potential's integrand (energy_density)
+    total = psi(eps, kap, data.A, B, data.D, n_e, m_e) + electric_energy(data, phi, slots, actuators)
+    v = ufl.TestFunction(fc.function_space(mesh, fc.standard_element("DG", 0, (2,))))
+    return (strain * v[0] + total * v[1]) * gauss_measure(mesh, n)
+
+
 def residual_and_tangent(u, data, form, n, slots, actuators=True, coupling=True):
     """R(v) = dPi/du [v] and K(w, v) = d2Pi/du2 [w, v], from the variations of eps_m and kappa.
 

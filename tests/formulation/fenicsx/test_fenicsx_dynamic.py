@@ -3,8 +3,9 @@
 Coarse case 4 scenes (4 x 2 elements, one sensor voltage per element): the step load from rest,
 a static state released at t = 0 (initial = "static", outputs every 2 steps), a harmonic actuator
 voltage with Rayleigh damping, adaptive steps; and the step load on 2 MPI ranks.  Every history column (output point, sensor voltages,
-energies, work) agrees to 1e-6 of the column's largest magnitude over the whole run.  The only new
-compiled form is the (small) mass form; the residual, tangent and energy forms are the static ones.
+energies, work) agrees to 1e-6 of the column's largest magnitude over the whole run.  The new compiled
+forms are the (small) mass form and the records' energy parts (strain energy and potential in one pass); the
+residual and tangent forms are the static ones.
 """
 
 import csv
@@ -87,7 +88,7 @@ def test_step_load_from_rest_same_history(tmp_path):
     # same modified-Newton iterate sequence: same iteration counts (allow a rare one-off at the tolerance)
     its_d, its_f = rd["solver"]["newton_iterations"], rf["solver"]["newton_iterations"]
     assert sum(a != b for a, b in zip(its_d, its_f, strict=True)) <= 2
-    assert set(rf["timing"]["jit_forms"]) >= {"residual", "tangent", "mass", "energy"}
+    assert set(rf["timing"]["jit_forms"]) >= {"residual", "tangent", "mass", "energy_parts"}
 
     saved = json.loads((tmp_path / "result.json").read_text())
     assert saved["backend"] == "fenicsx" and saved["history"] == json.loads(json.dumps(rf["history"]))

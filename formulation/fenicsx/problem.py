@@ -12,7 +12,9 @@ The potential (per unit reference area, DIGEST secs. 3-6)
 has the actuator data and the point forces ramped by the load factor lam in statics (N_E, M_E by
 lam, w_el by lam^2), or set per time history in dynamics (:meth:`PlateProblem.set_factors`).
 Point loads are located with dolfinx's bounding-box tree and distributed with the cell's Adini
-basis at the point (the work-equivalent nodal forces), F = P^T F_cells.
+basis at the point (the work-equivalent nodal forces), F = P^T F_cells.  The cell matrices live in a
+cell-wise space (each cell its own DOFs), so K = P^T K_cells P; on one rank K_cells is filled by whole
+rows (:func:`whole_sorted_rows`).
 """
 
 from __future__ import annotations

@@ -122,7 +122,6 @@ class PlateProblem:
         self.n_gauss = scene.analysis.quadrature
         terms = {"actuators": self.contents.actuators, "coupling": self.contents.coupling}
         self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
-        self._energy_parts = (lambda: up.energy_parts(self.u, self.data, self.form, self.n_gauss, self.slots, **terms))
         R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
         if scene.has_follower:  # no potential: the residual gains its work, the tangent its derivative
             R_follower = loads.follower_residual(self.u, self.follower_pressure, self.data.lam, self.n_gauss)
@@ -331,7 +330,9 @@ class PlateProblem:
         """(strain energy, int [psi + w_el] dA) at (u, lam) in one assembly (ufl_plate.energy_parts), summed
         over the ranks; its form is compiled on first use."""
         if self._parts is None:
-            form = self._compile(self._energy_parts(), "energy_parts")
+            terms = {"actuators": self.contents.actuators, "coupling": self.contents.coupling}
+            form = self._compile(up.energy_parts(self.u, self.data, self.form, self.n_gauss, self.slots, **terms),
+                                 "energy_parts")
             self._parts = (form, fem.petsc.create_vector(form))
         form, vec = self._parts
         self.set_state(u, lam)

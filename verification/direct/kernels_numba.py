@@ -155,10 +155,8 @@ def _run(model, qe, phie, n_e, m_e, w_elec, cs, zs, ks, mode, parallel):
     f = np.empty((E if mode != ENERGY else 0, 36 + S))
     K = np.empty((E if mode == TANGENT else 0, 36 + S, 36 + S))
     # elements of one size in a row: their shape function tables are laid out once per size (speed only)
-    group = model.size_group
-    order = np.argsort(group, kind="stable")
-    loop = partial(_parallel, max(1, min(E, 4 * numba.get_num_threads()))) if parallel else _serial
-    loop(order, group, FORM_CODE[model.form], mode, _arr(qe, (E, 12, 3)), _arr(model.dN_size), _arr(model.W),
+    loop = partial(_parallel, max(1, min(E, 4 * numba.get_num_threads()))) if parallel else _elements
+    loop(model.size_order, model.size_group, FORM_CODE[model.form], mode, _arr(qe, (E, 12, 3)), _arr(model.dN_size), _arr(model.W),
          _arr(model.n0, (E, G, 3)), _arr(model.A), _arr(model.B), _arr(model.D), _arr(n_e, (E, 3)),
          _arr(m_e, (E, 3)), _arr(cs), _arr(zs), _arr(ks), _arr(phie, (E, S)), _arr(w_elec, (E,)), _arr(M_VOIGT),
          energy, f, K)
@@ -643,11 +641,6 @@ def _elements(order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs
         Ke = K[e]
         _chain(Ke, U, dNa, dNt, Hp, n)
         _sensor_blocks(Ke, e, dNt, Pv, ks, area, n)
-
-
-@_jit()
-def _serial(order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K):
-    _elements(order, group, form, mode, qe, dN, W, n0, A, B, D, n_e, m_e, cs, zs, ks, phie, w_elec, mv, energy, f, K)
 
 
 @_jit(parallel=True)

@@ -124,6 +124,11 @@ class Model:
         """(E,) int64: the element size (l, w) of each element, an index into dN_size."""
         return self._basis[5]
 
+    @functools.cached_property
+    def size_order(self):
+        """(E,) int64: the elements grouped by size (stable), the order the compiled kernels visit them in."""
+        return np.argsort(self.size_group, kind="stable")
+
     @property
     def num_q(self):
         return 9 * self.mesh.num_nodes

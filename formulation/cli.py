@@ -18,8 +18,9 @@ import sys
 import time
 from pathlib import Path
 
+from formulation import __version__
 from formulation.physics.scene import FIX_COMPONENTS, SceneError, load_scene
-from formulation.results import OUTPUT_FILES, out_path_problem, summary_lines
+from formulation.results import OUTPUT_FILES, out_path_problem
 from meshes import element_patches, mesh_for_scene
 from meshes.estimate import check_memory, memory_estimate, memory_limit
 from meshes.gmsh_mesh import write_mesh_files
@@ -122,6 +123,7 @@ def _support_and_load_lines(scene):
 
 def _parser():
     parser = argparse.ArgumentParser(prog="ancf-plate", description="ANCF piezoelectric laminated plate solver")
+    parser.add_argument("--version", action="version", version=f"ancf-plate {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="solve a scene")
     run.add_argument("scene")
@@ -182,32 +184,29 @@ def _checked_run_inputs(args, scene):
 
 
 def _solve(args, scene):
-    """(result, ok) from the chosen back end.  Each back end is imported only when chosen: a FEniCSx run
-    loads no direct back-end module (nor numba), a direct run no dolfinx (tests/test_independence.py)."""
-    if args.backend == "fenicsx":
-        from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
+    """(solution, ok) through the Python API (formulation.api), the one way into the back ends."""
+    from formulation.api import Simulation
 
-        options = parse_petsc_options(args.petsc_options)
-        return run_fenicsx(scene, out=args.out, progress=not args.quiet, petsc_options=options)
-    from verification.direct.run import run_direct
-
-    mesh_for_scene(scene)  # mesh-dependent checks before any work
-    return run_direct(scene, out=args.out, progress=not args.quiet)
+    sim = Simulation(scene, args.backend, petsc_options=args.petsc_options, progress=not args.quiet)
+    solution = sim.solve(raise_on_failure=False)
+    if args.out is not None:
+        solution.write(args.out)
+    return solution, solution.converged
 
 
 def _run(args):
     overrides = {"analysis": {"curvature": args.curvature}} if args.curvature else None
     scene = load_scene(args.scene, overrides)
     _checked_run_inputs(args, scene)
-    result, ok = _solve(args, scene)
+    solution, ok = _solve(args, scene)
     if mpi_size_and_rank()[1]:  # under mpirun only rank 0 reports
         return 0 if ok else 1
-    print("\n".join(summary_lines(result)))
+    print(solution.summary())
     if args.out:
         written = [f for f in OUTPUT_FILES if (Path(args.out) / f).exists()]  # this run's: the last one's were removed
         print(f"  wrote {', '.join(written)} in {args.out}")
     if not ok:
-        print(f"error: {result['solver']['message']}", file=sys.stderr)
+        print(f"error: {solution.message}", file=sys.stderr)
         return 1
     return 0
 

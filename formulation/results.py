@@ -11,10 +11,13 @@ The shape of result.json is the contract between back ends and verification scri
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
 import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -140,6 +143,53 @@ class OutputDirectory:
         self.staging = None
 
 
+@dataclass
+class Outcome:
+    """A finished solve of either back end: the result dict, whether it completed, what writes its field files
+    (fields(staging_dir), collective under MPI), the history table of a dynamic run and the back end's state."""
+
+    result: dict
+    ok: bool
+    fields: Callable | None = None
+    csv: tuple | None = None  # (columns, rows) of history.csv
+    state: object = None
+
+
+def write_outcome(outcome, od, comm=None):
+    """An Outcome's files into an OutputDirectory and committed (collective): fields, history.csv, result.json."""
+    if outcome.fields is not None:
+        outcome.fields(od.staging)
+    if comm is None or comm.rank == 0:
+        if outcome.csv is not None:
+            write_csv(od.path("history.csv"), *outcome.csv)
+        write_json(od.path("result.json"), outcome.result)
+    od.commit()
+
+
+@dataclass
+class SolveCounters:
+    """What a back-end session built between two solves: meshes, set-up seconds and compiled forms (each solve's
+    result["timing"] reports them, then they start again from zero)."""
+
+    meshes: int = 0
+    setup: float = 0.0
+    mark: int = 0  # the current problem's compiled forms already reported
+    compiled: list = field(default_factory=list)
+
+    def problem(self, problem):
+        """A new problem: its forms are counted from its first."""
+        self.mark = 0
+
+    def take(self, problem=None):
+        """The timing entries since the last take (problem: a FEniCSx PlateProblem, or None)."""
+        names = list(problem.compiled[self.mark:]) if problem is not None else []
+        self.mark += len(names)
+        jit = {n: problem.jit_seconds.get(n, 0.0) for n in names} if problem is not None else {}
+        out = {"setup": self.setup, "meshes_built": self.meshes, "compiled_forms": names, "jit": sum(jit.values()), "jit_forms": jit}
+        self.meshes, self.setup = 0, 0.0
+        return out
+
+
 @contextlib.contextmanager
 def output_directory(out, comm=None):
     """An OutputDirectory for ``out`` (None when out is None), discarded unless committed."""
@@ -185,9 +235,20 @@ def write_csv(path, columns, rows):
     atomic_write(path, write)
 
 
+def scene_entry(scene):
+    """What result.json says of its scene: title, path, a copy of the scene's tables and their SHA-256
+    (of the canonical JSON: sorted keys, no spaces), so that a result names exactly what it solved."""
+    text = json.dumps(scene.raw, sort_keys=True, separators=(",", ":"), default=str)
+    return {"title": scene.title, "path": scene.path, "sha256": hashlib.sha256(text.encode()).hexdigest(),
+            "tables": json.loads(text)}
+
+
 def result_dict(scene, backend, form, steps, sensor_voltages, solver, timing, extra=None):
+    from formulation import __version__  # the package's, read from its metadata once
+
     out = {
-        "scene": {"title": scene.title, "path": scene.path},
+        "version": __version__,
+        "scene": scene_entry(scene),
         "backend": backend,
         "curvature": form,
         "field_convention": scene.analysis.field_convention,

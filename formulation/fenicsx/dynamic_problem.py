@@ -43,10 +43,13 @@ class DynamicProblem:
     def _mass(self):
         """M = P^T M_cells P, zero on the voltages and supports, the UFL mass form assembled once."""
         p = self.problem
-        V0 = fc.function_space(p.dmesh, fc.standard_element("DG", 0))
-        rho = fem.Function(V0, name="rho_A")
+
+        def compiled():  # once per problem: a refreshed problem keeps the form, with its new rho_A
+            rho = fem.Function(fc.function_space(p.dmesh, fc.standard_element("DG", 0)), name="rho_A")
+            return p._compile(up.mass_form(p.V, rho, p.n_gauss), "mass"), rho
+
+        form, rho = p.kept("mass", compiled)
         p._set_cell_values(rho, p.rho_A)
-        form = p._compile(up.mass_form(p.V, rho, p.n_gauss), "mass")
         t0 = time.perf_counter()
         Md = fem.petsc.assemble_matrix(form)
         Md.assemble()

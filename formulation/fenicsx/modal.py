@@ -234,7 +234,7 @@ def _buckling_operators(problem, scene, u, lam):
     short = scene.analysis.electrodes == "short" and problem.num_phi
     if short:
         K.zeroRowsColumns(phi_rows, diag=1.0)
-    geo = GeometricStiffness(problem)
+    geo = problem.kept("geometric_stiffness", lambda: GeometricStiffness(problem))
     v = geo.path_tangent(u, lam, K, phi_rows if short else None)
     Ks = geo.matrix(u, lam, v)
     if short:
@@ -246,8 +246,7 @@ def _buckling_operators(problem, scene, u, lam):
     Ks.scale(-1.0)
     for A in (K, Ks):
         mark_symmetric(A)
-    for obj in (v, geo.A):
-        obj.destroy()
+    v.destroy()  # geo (its form and matrix) is kept by the problem for the next buckling solve
     return K, Ks, cond
 
 

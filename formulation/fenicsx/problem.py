@@ -33,6 +33,7 @@ from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx import loads
 from formulation.fenicsx import ufl_plate as up
+from formulation.fenicsx.extension import ExtraEnergy
 from formulation.fenicsx.mesh import plate_mesh
 from formulation.physics.scene import SceneError
 from formulation.physics.section_data import cover_data
@@ -98,14 +99,17 @@ class PlateProblem:
     the forms contain (benchmarks: FormContents.full); by default the scene's (:func:`form_contents`).
     """
 
-    def __init__(self, scene, comm=None, form=None, jit_options=None, factors=None, contents=None):
+    def __init__(self, scene, comm=None, form=None, jit_options=None, factors=None, contents=None, mesh=None,
+                 extra_energy=None):
         self.scene = scene
         self.comm = comm or MPI.COMM_WORLD
         self.form = form or scene.analysis.curvature
         self.jit_options = {**jit_defaults(), **(jit_options or {})}
         self.timing = {"jit": 0.0, "assembly": 0.0}
         self.jit_seconds = {}  # per compiled form
-        self.mesh = plate_mesh(scene, self.comm)
+        self.compiled = []  # the names of the forms compiled, in order (formulation.api counts them per solve)
+        self._kept = {}  # long-lived compiled parts (dead loads, mass, geometric stiffness): kept()
+        self.mesh = mesh if mesh is not None else plate_mesh(scene, self.comm)
         self.dmesh = self.mesh.dmesh
         self.cells_per_rank = self.comm.allgather(self.mesh.num_owned)
         self.sections = cover_data(scene, self.mesh.cover)
@@ -123,6 +127,10 @@ class PlateProblem:
         terms = {"actuators": self.contents.actuators, "coupling": self.contents.coupling}
         self.Pi = up.internal_potential(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
         R, K = up.residual_and_tangent(self.u, self.data, self.form, self.n_gauss, self.slots, **terms)
+        self.extra = None
+        if extra_energy is not None:  # a user's term of the potential (formulation.api.Simulation)
+            self.extra = ExtraEnergy(self, extra_energy)
+            self.Pi, R, K = self.Pi + self.extra.energy, R + self.extra.residual, K + self.extra.tangent
         if scene.has_follower:  # no potential: the residual gains its work, the tangent its derivative
             R_follower = loads.follower_residual(self.u, self.follower_pressure, self.data.lam, self.n_gauss)
             R = R + R_follower
@@ -137,22 +145,53 @@ class PlateProblem:
             self._A.setOption(PETSc.Mat.Option.SORTED_FULL, True)
         self._x = self.P.createVecLeft()
         self._located = {}  # point -> (local cell, reference coordinates) or None
-        self.load_groups = self._point_loads()
-        if loads.DeadLoads.histories_of(scene):  # pressures, gravity, line loads (formulation.fenicsx.loads)
-            for h, F in loads.DeadLoads(self).groups().items():
-                self.load_groups.setdefault(h, self.P.createVecRight()).axpy(1.0, F)
+        self.load_groups = self._load_groups()
         self.f = self.P.createVecRight()
         self.set_factors(factors or {})
         Vr, self._r_dofs = self._r_space().collapse() if self.slots else (self.V, slice(None))
         self._r = fem.Function(Vr)
 
     # ------------------------------------------------------------------ set-up
+    def refresh(self, scene, factors=None):
+        """Take the numbers of ``scene`` (materials, thicknesses, voltages, loads, prescribed displacements,
+        histories, analysis settings) into the built problem: no new mesh, spaces or forms.  False (and
+        nothing changed) when its sections need other forms (FormContents): the caller builds a new problem.
+        ``scene`` must have this problem's mesh, supports, sensor layout, curvature and quadrature
+        (formulation.api.change_level decides)."""
+        sections = cover_data(scene, self.mesh.cover)
+        if form_contents(self.comm, self.form, sections) != self.contents:
+            return False
+        self.scene, self.sections = scene, sections
+        self._fill_section_data()
+        self.prescribed, self.prescribed_values = dx.prescribed_unknowns(scene, self.dmesh, self.V9, self.layout)
+        self.follower_groups = loads.cell_pressures(scene, self.mesh.corners.mean(axis=1), follower=True)
+        for F in self.load_groups.values():
+            F.destroy()
+        self.load_groups = self._load_groups()
+        self.set_factors(factors or {})
+        return True
+
+    def kept(self, name, build):
+        """The long-lived part ``name`` (a compiled form with its coefficients), built by build() once per problem."""
+        if name not in self._kept:
+            self._kept[name] = build()
+        return self._kept[name]
+
+    def _load_groups(self):
+        """{history: F_h}: point loads, then pressures, gravity and line loads (formulation.fenicsx.loads)."""
+        groups = self._point_loads()
+        if loads.DeadLoads.histories_of(self.scene):
+            for h, F in self.kept("dead_loads", lambda: loads.DeadLoads(self)).groups().items():
+                groups.setdefault(h, self.P.createVecRight()).axpy(1.0, F)
+        return groups
+
     def _r_space(self):
         """The r part of the plate space (the space itself without sensor slots)."""
         return self.V.sub(0) if self.slots else self.V
 
     def _compile(self, ufl_form, name):
         form, seconds = fc.compile_form(ufl_form, self.jit_options)
+        self.compiled.append(name)
         self.timing["jit"] += seconds
         self.jit_seconds[name] = seconds
         return form

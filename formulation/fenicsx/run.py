@@ -1,4 +1,8 @@
-"""Run a scene (static or dynamic) with the FEniCSx back end and produce the common result dict (and field files)."""
+"""The FEniCSx back end's session: a scene built once (mesh, spaces, compiled forms, DOF map), refreshed when
+its numbers change, solved for any analysis kind into the common result dict and its field files.
+
+formulation.api.Simulation drives it (the one way into the back ends); :func:`run_fenicsx` is its short form.
+"""
 
 from __future__ import annotations
 
@@ -6,25 +10,19 @@ import dataclasses
 import shlex
 import time
 
+from dolfinx import fem
 from mpi4py import MPI
 
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx import modal
 from formulation.fenicsx.dynamic import DynamicError, FenicsxDynamicResult, solve_dynamic
 from formulation.fenicsx.dynamic_problem import DynamicProblem, dynamic_result_of, write_dynamic_fields
+from formulation.fenicsx.mesh import plate_mesh
 from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, check_petsc_options, solve_static
 from formulation.physics.scene import SceneError, check_mode_count
-from formulation.results import (
-    eigen_result_dict,
-    history_table,
-    output_directory,
-    static_result_dict,
-    step_entry,
-    write_csv,
-    write_json,
-)
+from formulation.results import Outcome, SolveCounters, eigen_result_dict, history_table, static_result_dict, step_entry
 
 
 def parse_petsc_options(text):
@@ -60,117 +58,183 @@ def result_of(scene, res, timing):
     """The result dict of a (possibly partial) static solve, in the common shape (formulation.results)."""
     problem = res.problem
     steps = [step_entry(lam, its, scene, disp) for lam, its, disp in res.states]
-    extra = {"mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
-    return static_result_dict(scene, "fenicsx", problem, problem.nf, steps, problem.sensor_voltages(res.u), res, timing, extra)
+    return static_result_dict(scene, "fenicsx", problem, problem.nf, steps, problem.sensor_voltages(res.u), res, timing,
+                              _mpi_entries(problem))
+
+
+KINDS = ("static", "dynamic", "modal", "buckling")
 
 
 def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
-    """Solve a static or dynamic scene with dolfinx; write result.json and the field files to ``out``.
+    """Solve a scene with dolfinx, write its files to ``out`` (when given): (result, ok), ok False when the
+    solve stopped early (the result then holds the converged part).  Short for formulation.api.Simulation."""
+    from formulation.api import Simulation
 
-    Returns (result, ok); ok is False when the solve stopped early (the result then holds the
-    converged steps).  ``timing.jit`` is the form-compilation time.  The PETSc options and ``out``
-    are checked before anything is built (SceneError); the files are written collectively into a
-    staging directory and move into ``out`` when the run is over (formulation.results.OutputDirectory).
-    """
-    comm = comm or MPI.COMM_WORLD
-    if scene.analysis.kind not in ("static", "dynamic", "modal", "buckling"):
-        raise SceneError(f"analysis.kind: the fenicsx backend solves static, dynamic, modal and buckling scenes, got {scene.analysis.kind!r}")
-    check_petsc_options(comm, scene.analysis, petsc_options)
-    with output_directory(out, comm) as od:
-        if scene.analysis.kind in ("modal", "buckling"):
-            return _run_eigen(scene, od, progress, form, petsc_options, comm, jit_options)
-        if scene.analysis.kind == "dynamic":
-            return _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options)
-        t0 = time.perf_counter()
-        problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
-        setup = time.perf_counter() - t0
+    sim = Simulation(scene, "fenicsx", comm=comm, curvature=form, petsc_options=petsc_options, jit_options=jit_options,
+                     progress=progress, out=out)
+    solution = sim.solve(raise_on_failure=False)
+    if out is not None:
+        solution.write(out)
+    return solution.result, solution.converged
+
+
+class FenicsxSession:
+    """One scene's PlateProblem, kept across solves (the back end of formulation.api.Simulation).
+
+    :meth:`update` takes a changed scene at the level formulation.api.change_level found: "data" refreshes the
+    problem's numbers (PlateProblem.refresh), "problem" builds new spaces and forms on the same mesh, "mesh" a
+    new mesh too.  ``counters`` say what each solve had to build (result["timing"])."""
+
+    backend = "fenicsx"
+
+    def __init__(self, scene, comm=None, form=None, petsc_options=None, jit_options=None, extra_energy=None):
+        self.comm = comm or MPI.COMM_WORLD
+        if scene.analysis.kind not in KINDS:
+            raise SceneError(f"analysis.kind: the fenicsx backend solves {', '.join(KINDS)} scenes, got {scene.analysis.kind!r}")
+        check_petsc_options(self.comm, scene.analysis, petsc_options)
+        self.form, self.petsc_options, self.jit_options, self.extra_energy = form, petsc_options, jit_options, extra_energy
+        self.scene = scene
+        self.counters = SolveCounters()
+        self.update(scene, "mesh")
+
+    # ------------------------------------------------------------------ building
+    def update(self, scene, level):
+        """Take ``scene`` at ``level`` ("data", "problem", "mesh"); the list of what was built."""
+        t0, built = time.perf_counter(), []
+        if level == "mesh":
+            self.mesh = plate_mesh(scene, self.comm)
+            self.counters.meshes += 1
+            built.append("mesh")
+        if level == "data" and not self.problem.refresh(scene):
+            level = "problem"  # the new numbers need other form contents (a stack became unsymmetric, ...)
+        if level in ("mesh", "problem"):
+            self.problem = PlateProblem(scene, self.comm, form=self.form, jit_options=self.jit_options, mesh=self.mesh,
+                                        extra_energy=self.extra_energy)
+            self.counters.problem(self.problem)
+            built.append(f"spaces, unknowns and forms ({', '.join(self.problem.compiled) or 'none'} compiled)")
+        self.scene = scene
+        self.counters.setup += time.perf_counter() - t0
+        return built
+
+    def set_constant(self, name, value):
+        """An extra-energy constant (formulation.fenicsx.extension.EnergyContext.constant) by its name."""
+        constants = self.problem.extra.constants if self.problem.extra is not None else {}
+        if name not in constants:
+            raise SceneError(f"extra.{name}: no such constant of the extra energy (it has {sorted(constants) or 'none'})")
+        constants[name].value = float(value)
+
+    # ------------------------------------------------------------------ solving
+    def solve(self, progress=True):
+        """The scene's analysis: an Outcome (formulation.results)."""
+        kind = self.scene.analysis.kind
+        if kind in ("modal", "buckling"):
+            return self._eigen(progress)
+        return self._dynamic(progress) if kind == "dynamic" else self._static(progress)
+
+    def _timing(self, timing):
+        return {**timing, **self.counters.take(self.problem)}
+
+    def _static(self, progress):
+        p, scene = self.problem, self.scene
+        p.set_factors({})
         try:
-            res, ok = solve_static(problem, scene.analysis, [p.at for p in scene.outputs], progress, petsc_options), True
+            res, ok = solve_static(p, scene.analysis, [q.at for q in scene.outputs], progress, self.petsc_options), True
         except FenicsxSolveError as exc:
             res, ok = exc.result, False
-        if od is not None and res.states:
-            write_static_fields(problem, res.u, od.staging)
-        timing = dict(res.timing, setup=setup, jit=problem.timing["jit"], jit_forms=dict(problem.jit_seconds))
-        result = result_of(scene, res, timing)
-        _commit(od, comm, result)
-    return result, ok
+        result = result_of(scene, res, self._timing(res.timing))
+        fields = (lambda d: write_static_fields(p, res.u, d)) if res.states else None
+        return Outcome(result, ok, fields=fields, state=res)
 
-
-def _commit(od, comm, result, csv=None):
-    """result.json (and history.csv) by rank 0, then every staged file into --out (collective)."""
-    if od is None:
-        return
-    if comm.rank == 0:
-        if csv is not None:
-            write_csv(od.path("history.csv"), *csv)
-        write_json(od.path("result.json"), result)
-    od.commit()
-
-
-def _run_dynamic(scene, od, progress, form, petsc_options, comm, jit_options):
-    """run_fenicsx of a dynamic scene; a failed initial static state is a failed run with no time step."""
-    t0 = time.perf_counter()
-    static = scene.analysis.initial == "static"
-    factors = {h: scene.history(h)(0.0) for h in scene.histories} if static else None
-    # the static data of an initial = "static" state: every history at its value at t = 0
-    problem = PlateProblem(scene, comm, form=form, jit_options=jit_options, factors=factors)
-    setup = time.perf_counter() - t0
-    points = [p.at for p in scene.outputs]
-    u0, t_static = None, 0.0
-    jit = {"jit": problem.timing["jit"], "jit_forms": problem.jit_seconds}
-    if static:
-        settings = dataclasses.replace(scene.analysis, kind="static")
+    def _dynamic(self, progress):
+        """A dynamic run; a failed initial static state is a failed run with no time step."""
+        p, scene = self.problem, self.scene
+        static = scene.analysis.initial == "static"
+        # the static data of an initial = "static" state: every history at its value at t = 0
+        p.set_factors({h: scene.history(h)(0.0) for h in scene.histories} if static else {})
+        u0, t_static, t0 = None, 0.0, time.perf_counter()
+        if static:
+            try:
+                u0 = solve_static(p, dataclasses.replace(scene.analysis, kind="static"), (), progress, self.petsc_options).u
+            except FenicsxSolveError as exc:
+                res = FenicsxDynamicResult(problem=p, message=f"initial static state: {exc}")
+                res.timing["total"] = time.perf_counter() - t0
+                return Outcome(dynamic_result_of(scene, res, self._timing(res.timing)), False, state=res)
+            t_static = time.perf_counter() - t0
+        dyn = DynamicProblem(p, scene)
         try:
-            u0 = solve_static(problem, settings, (), progress, petsc_options).u
+            res, ok = solve_dynamic(dyn, scene.analysis, (), progress, self.petsc_options, initial_state=u0), True
+        except DynamicError as exc:
+            res, ok = exc.result, False
+        result = dynamic_result_of(scene, res, self._timing(dict(res.timing, initial_static=t_static)))
+        fields = (lambda d: write_dynamic_fields(d, res)) if res.records else None
+        return Outcome(result, ok, fields=fields, csv=history_table(result) if res.records else None, state=res)
+
+    def _eigen(self, progress):
+        """Modal or buckling about the reference or the static state (a failed static solve: no modes, not ok)."""
+        p, scene, a = self.problem, self.scene, self.scene.analysis
+        p.set_factors({})
+        check_mode_count(a, p.nf)
+        t0 = time.perf_counter()
+        try:
+            u, lam, res = modal.linearisation_state(p, scene, progress, self.petsc_options)
         except FenicsxSolveError as exc:
-            res = FenicsxDynamicResult(problem=problem, message=f"initial static state: {exc}")
-            res.timing["total"] = time.perf_counter() - t0
-            result = dynamic_result_of(scene, res, dict(res.timing, setup=setup, **jit))
-            _commit(od, comm, result)
-            return result, False
-        t_static = time.perf_counter() - t0 - setup
-    t1 = time.perf_counter()
-    dyn = DynamicProblem(problem, scene)
-    setup += time.perf_counter() - t1
-    try:
-        res, ok = solve_dynamic(dyn, scene.analysis, points, progress, petsc_options, initial_state=u0), True
-    except DynamicError as exc:
-        res, ok = exc.result, False
-    jit = {"jit": problem.timing["jit"], "jit_forms": dict(problem.jit_seconds)}
-    timing = dict(res.timing, setup=setup, initial_static=t_static, **jit)
-    result = dynamic_result_of(scene, res, timing)
-    if od is not None and res.records:
-        write_dynamic_fields(od.staging, res)
-    _commit(od, comm, result, history_table(result) if res.records else None)
-    return result, ok
+            eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
+            timing = self._timing(exc.result.timing)
+            result = eigen_result_dict(scene, "fenicsx", p, p.nf, result_of(scene, exc.result, timing), [], eigen, timing)
+            return Outcome(result, False, state=None)
+        static = result_of(scene, res, {}) if res is not None else None
+        t_static = dict(res.timing) if res is not None else {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0}
+        entries, fields, eigen, t_eigen = (modal.modal if a.kind == "modal" else modal.buckling)(p, scene, u, lam)
+        timing = self._timing({"static": t_static["total"], "eigen": t_eigen["linear_solve"],
+                               "assembly": t_static["assembly"] + t_eigen["assembly"],
+                               "linear_solve": t_static["linear_solve"] + t_eigen["linear_solve"], "total": time.perf_counter() - t0})
+        result = eigen_result_dict(scene, "fenicsx", p, p.nf, static, entries, eigen, timing, _mpi_entries(p))
+        write = (lambda d: modal.write_modes(p, d, fields)) if fields else None
+        return Outcome(result, len(entries) == a.modes, fields=write, state=EigenState(p, u, fields))
+
+    # ------------------------------------------------------------------ reading a state (formulation.api.Solution)
+    @staticmethod
+    def final_state(kind, state):
+        """(problem, unknown vector) of a solve's final state: the last load step, the last recorded time, or the
+        state an eigenproblem was linearised about."""
+        if state is None or (kind == "dynamic" and not state.records) or (kind == "static" and not state.states):
+            raise ValueError("the solve has no converged state")
+        if kind == "dynamic":
+            return FenicsxSession.record_of(state, -1)
+        return state.problem, state.u
+
+    @staticmethod
+    def record_of(res, k):
+        """(problem, unknown vector) of record k of a dynamic run."""
+        x = res.problem.new_residual_vector()
+        x.setArray(res.records[k]["u"])
+        return res.problem, x
+
+    @staticmethod
+    def point_displacements_of(problem, u, points):
+        """r - X at plate points of the unknown vector u (collective)."""
+        return problem.point_displacements(u, points)
+
+    @staticmethod
+    def function(problem, u):
+        """The dolfinx Function of the unknown vector u: the cell coefficients of r (and the sensor voltages)."""
+        f = fem.Function(problem.V, name="u")
+        x = problem.P.createVecLeft()
+        problem.P.mult(u, x)
+        f.x.array[: x.getLocalSize()] = x.getArray(readonly=True)
+        f.x.scatter_forward()
+        x.destroy()
+        return f
 
 
-def _run_eigen(scene, od, progress, form, petsc_options, comm, jit_options):
-    """run_fenicsx of a modal or buckling scene (formulation.fenicsx.modal), about the reference or the static
-    state (a failed static solve: no modes, not ok); modes.pvd holds the mode shapes."""
-    t0 = time.perf_counter()
-    problem = PlateProblem(scene, comm, form=form, jit_options=jit_options)
-    setup = time.perf_counter() - t0
-    a = scene.analysis
-    check_mode_count(a, problem.nf)
-    try:
-        u, lam, res = modal.linearisation_state(problem, scene, progress, petsc_options)
-    except FenicsxSolveError as exc:
-        timing = dict(exc.result.timing, setup=setup, jit=problem.timing["jit"])
-        eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
-        result = eigen_result_dict(scene, "fenicsx", problem, problem.nf, result_of(scene, exc.result, timing), [], eigen, timing)
-        _commit(od, comm, result)
-        return result, False
-    static = result_of(scene, res, {}) if res is not None else None
-    t_static = dict(res.timing) if res is not None else {"total": 0.0, "assembly": 0.0, "linear_solve": 0.0}
-    solve = modal.modal if a.kind == "modal" else modal.buckling
-    entries, fields, eigen, t_eigen = solve(problem, scene, u, lam)
-    timing = {"setup": setup, "static": t_static["total"], "eigen": t_eigen["linear_solve"],
-              "assembly": t_static["assembly"] + t_eigen["assembly"], "linear_solve": t_static["linear_solve"] + t_eigen["linear_solve"],
-              "total": time.perf_counter() - t0, "jit": problem.timing["jit"], "jit_forms": dict(problem.jit_seconds)}
-    extra = {"mpi": {"ranks": comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}
-    result = eigen_result_dict(scene, "fenicsx", problem, problem.nf, static, entries, eigen, timing, extra)
-    if od is not None and fields:
-        modal.write_modes(problem, od.staging, fields)
-    _commit(od, comm, result)
-    return result, len(entries) == a.modes
+@dataclasses.dataclass
+class EigenState:
+    """The state an eigenproblem was linearised about and its mode fields (formulation.fenicsx.modal)."""
+
+    problem: object
+    u: object
+    fields: list
+
+
+def _mpi_entries(problem):
+    return {"mpi": {"ranks": problem.comm.size, "cells_per_rank": problem.cells_per_rank}, "dolfinx": fc.dolfinx.__version__}

@@ -1,24 +1,29 @@
-"""Run a scene with the direct back end and produce the common result dict (and files)."""
+"""The direct back end's session: a scene's mesh built once, its model rebuilt on it when the scene's numbers
+change, solved for any analysis kind into the common result dict and its field files.
+
+formulation.api.Simulation drives it (the one way into the back ends); :func:`run_direct` is its short form.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 
 from formulation.fields import write_grid, write_series
 from formulation.physics.scene import check_mode_count
 from formulation.results import (
+    Outcome,
+    SolveCounters,
     dynamic_result_dict,
     eigen_result_dict,
     history_entry,
     history_table,
-    output_directory,
     static_result_dict,
     step_entry,
-    write_csv,
-    write_json,
 )
+from meshes import mesh_for_scene
 from verification.direct import modal
 from verification.direct.dynamic import DynamicError, DynamicResult, Loads, solve_dynamic
 from verification.direct.model import System, build_model
@@ -69,40 +74,103 @@ def write_mode_fields(out_dir, model, shapes):
 
 
 def run_direct(scene, out=None, progress=True, form=None):
-    """Solve (static or dynamic); write result.json and fields to ``out`` when given.  Returns (result, ok).
+    """Solve a scene with the direct back end, write its files to ``out`` (when given): (result, ok), ok False
+    when the solve stopped early (the result then holds the converged part).  Short for formulation.api.Simulation."""
+    from formulation.api import Simulation
 
-    ``out`` is checked (and its staging directory made, formulation.results.OutputDirectory) before
-    anything is built; the files move into it when the run is over."""
-    with output_directory(out) as od:
-        model = build_model(scene, form=form)
-        if scene.analysis.kind in ("modal", "buckling"):
-            result, ok, shapes = _run_eigen(scene, model, progress)
-            if od is not None:
-                if shapes:
-                    write_mode_fields(od.staging, model, shapes)
-                write_json(od.path("result.json"), result)
-                od.commit()
-            return result, ok
-        if scene.analysis.kind == "dynamic":
-            result, ok, res = _run_dynamic(scene, model, progress)
-            if od is not None:
-                if res.records:
-                    write_dynamic_fields(od.staging, res)
-                    write_csv(od.path("history.csv"), *history_table(result))
-                write_json(od.path("result.json"), result)
-                od.commit()
-            return result, ok
+    sim = Simulation(scene, "direct", curvature=form, progress=progress, out=out)
+    solution = sim.solve(raise_on_failure=False)
+    if out is not None:
+        solution.write(out)
+    return solution.result, solution.converged
+
+
+@dataclasses.dataclass
+class EigenState:
+    """The system and state an eigenproblem was linearised about, and its mode shapes [(dq, voltages)]."""
+
+    system: object
+    u: object
+    shapes: list
+
+
+class DirectSession:
+    """One scene's mesh, kept across solves, and its model (the back end of formulation.api.Simulation): any
+    change of the scene's numbers builds the model again on the same mesh (no compilation: the Numba kernels
+    are compiled once per process); "mesh" (formulation.api.change_level) builds a new mesh too."""
+
+    backend = "direct"
+    comm = None
+
+    def __init__(self, scene, form=None):
+        self.form, self.counters = form, SolveCounters()
+        self.update(scene, "mesh")
+
+    def update(self, scene, level):
+        t0, built = time.perf_counter(), []
+        if level == "mesh":
+            self.mesh = mesh_for_scene(scene)
+            self.counters.meshes += 1
+            built.append("mesh")
+        self.model = build_model(scene, mesh=self.mesh, form=self.form)
+        built.append("model")
+        self.scene = scene
+        self.counters.setup += time.perf_counter() - t0
+        return built
+
+    @staticmethod
+    def set_constant(name, value):
+        from formulation.physics.scene import SceneError
+
+        raise SceneError(f"extra.{name}: the direct back end has no extra energy")
+
+    def solve(self, progress=True):
+        kind = self.scene.analysis.kind
+        if kind in ("modal", "buckling"):
+            result, ok, state = _run_eigen(self.scene, self.model, progress)
+            write = (lambda d: write_mode_fields(d, self.model, state.shapes)) if state.shapes else None
+            return self._outcome(result, ok, write, None, state)
+        if kind == "dynamic":
+            result, ok, res = _run_dynamic(self.scene, self.model, progress)
+            write = (lambda d: write_dynamic_fields(d, res)) if res.records else None
+            return self._outcome(result, ok, write, history_table(result) if res.records else None, res)
         try:
-            res, ok = solve_static(scene, model, progress=progress), True
+            res, ok = solve_static(self.scene, self.model, progress=progress), True
         except SolveError as exc:
             res, ok = exc.result, False
-        result = result_of(scene, res)
-        if od is not None:
-            if res.states:
-                write_fields(od.staging, res)
-            write_json(od.path("result.json"), result)
-            od.commit()
-    return result, ok
+        write = (lambda d: write_fields(d, res)) if res.states else None
+        return self._outcome(result_of(self.scene, res), ok, write, None, res)
+
+    def _outcome(self, result, ok, fields, csv, state):
+        result["timing"].update(self.counters.take())
+        return Outcome(result, ok, fields=fields, csv=csv, state=state)
+
+    # ------------------------------------------------------------------ reading a state (formulation.api.Solution)
+    @staticmethod
+    def final_state(kind, state):
+        """(system, unknown vector) of a solve's final state."""
+        if kind in ("modal", "buckling"):
+            return state.system, state.u
+        if kind == "dynamic":
+            if not state.records:
+                raise ValueError("the solve has no recorded state")
+            return DirectSession.record_of(state, -1)
+        if not state.states:
+            raise ValueError("the solve has no converged state")
+        return state.system, state.u
+
+    @staticmethod
+    def record_of(res, k):
+        return res.system, res.records[k]["u"]
+
+    @staticmethod
+    def point_displacements_of(system, u, points):
+        q, _ = system.split(u)
+        return [point_displacement(system.model, q, at) for at in points]
+
+    @staticmethod
+    def coordinates(system, u):
+        return system.split(u)[0].reshape(-1, 9)
 
 
 def initial_static_state(scene, model, progress):
@@ -130,7 +198,7 @@ def _run_dynamic(scene, model, progress):
 
 
 def _run_eigen(scene, model, progress):
-    """(result dict, ok, mode shapes [(dq, voltages)]) of a modal or buckling analysis (verification.direct.modal), about
+    """(result dict, ok, EigenState) of a modal or buckling analysis (verification.direct.modal), about
     the reference or the static state under the scene's loads (a failed static solve: no modes, not ok)."""
     a = scene.analysis
     system = System(model, reduced=True)
@@ -143,7 +211,7 @@ def _run_eigen(scene, model, progress):
         except SolveError as exc:
             static = result_of(scene, exc.result)
             eigen = {"method": "none (the static state failed)", "requested": a.modes, "converged": 0}
-            return eigen_result_dict(scene, "direct", model, system.nf, static, [], eigen, exc.result.timing), False, []
+            return eigen_result_dict(scene, "direct", model, system.nf, static, [], eigen, exc.result.timing), False, EigenState(system, u, [])
         system = res.system  # its supported coordinates at their prescribed values
         u, lam, static, timing = res.u, 1.0, result_of(scene, res), dict(res.timing)
     solve = modal.modal if a.kind == "modal" else modal.buckling
@@ -152,4 +220,4 @@ def _run_eigen(scene, model, progress):
               "assembly": timing["assembly"] + t_eigen["assembly"], "linear_solve": timing["linear_solve"] + t_eigen["linear_solve"],
               "eigen": t_eigen["linear_solve"]}
     result = eigen_result_dict(scene, "direct", model, system.nf, static, entries, eigen, timing)
-    return result, len(entries) == a.modes, shapes
+    return result, len(entries) == a.modes, EigenState(system, u, shapes)

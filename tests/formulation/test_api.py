@@ -1,0 +1,146 @@
+"""The Python API (formulation.api): key paths, what a change rebuilds, reuse, agreement with the command line.
+
+References: the command line's result.json of a fresh process for each point of a sweep (it builds everything
+anew, so a value the API's reuse left stale shows as a difference), the counters of what each solve built, and
+the scene parser's own errors.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from formulation import SceneError, Simulation, read_scene
+from formulation.api import change_level, parse_key, set_key
+from tests.backends import BACKENDS
+from tests.cli_runner import REPO
+from tests.toml_text import dumps
+
+#: a clamped strip with an actuator patch (top, inner half) and a sensor patch (bottom, outer half)
+STRIP = {
+    "title": "api strip", "plate": {"length": 0.2, "width": 0.02},
+    "materials": {"al": {"youngs_modulus": 70e9, "poisson_ratio": 0.3, "density": 2700.0},
+                  "pzt": {"youngs_modulus": 60e9, "poisson_ratio": 0.3, "density": 7600.0, "e31": -12.0, "permittivity": 1.5e-8}},
+    "laminate": {"base": {"material": "al", "thickness": 1e-3}},
+    "patches": [{"name": "act", "x": [0.0, 0.1], "y": [0.0, 0.02],
+                 "top": {"material": "pzt", "thickness": 2e-4, "role": "actuator", "voltage": 100.0}},
+                {"name": "sens", "x": [0.1, 0.2], "y": [0.0, 0.02],
+                 "bottom": {"material": "pzt", "thickness": 2e-4, "role": "sensor", "electrode": "patch"}}],
+    "mesh": {"nx": 8, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+    "loads": {"point": [{"at": [0.2, 0.01], "force": [0.0, 0.0, -0.5]}]},
+    "analysis": {"load_steps": 3},
+    "outputs": {"points": [{"name": "tip", "at": [0.2, 0.01]}]},
+}
+ENV_KEYS = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
+
+
+# --------------------------------------------------------------------------- key paths (no solve)
+def test_key_paths_name_tables_by_name_or_index():
+    assert parse_key("loads.point[0].force") == ["loads", "point", 0, "force"]
+    data = set_key(STRIP, "patches.act.top.voltage", 50.0)
+    assert data["patches"][0]["top"]["voltage"] == 50.0 and STRIP["patches"][0]["top"]["voltage"] == 100.0
+    assert set_key(STRIP, "patches[1].bottom.thickness", 3e-4)["patches"][1]["bottom"]["thickness"] == 3e-4
+    assert set_key(STRIP, "analysis.tolerance", np.float64(1e-14))["analysis"]["tolerance"] == 1e-14
+    assert set_key(STRIP, "loads.point[0].force", np.array([0, 0, -1.0]))["loads"]["point"][0]["force"] == [0, 0, -1.0]
+
+
+@pytest.mark.parametrize("path, words", [
+    ("patches.nope.top.voltage", "patches.nope: no item named 'nope'"),
+    ("loads.point[3].force", "loads.point[3]: there are 1 item(s)"),
+    ("plate[0]", "plate[0]: plate is a table"),
+    ("a..b", "not a key path"),
+    ("title.x", "title: a value, not a table"),
+])
+def test_bad_key_paths_name_the_path(path, words):
+    with pytest.raises(SceneError, match=re.escape(words)):
+        set_key(STRIP, path, 1.0)
+
+
+def test_a_bad_value_is_refused_by_the_scene_parser_and_leaves_the_simulation_unchanged():
+    sim = Simulation(STRIP, backend="direct", progress=False)
+    with pytest.raises(SceneError, match="poisson_ratio"):
+        sim.set("materials.al.poisson_ratio", 0.7)
+    assert sim.scene.materials["al"].poisson_ratio == 0.3 and sim.get("materials.al.poisson_ratio") == 0.3
+
+
+@pytest.mark.parametrize("path, value, level", [
+    ("patches.act.top.voltage", 20.0, "data"), ("loads.point[0].force", [0, 0, 1.0], "data"),
+    ("materials.pzt.e31", -5.0, "data"), ("analysis.load_steps", 4, "data"), ("analysis.kind", "modal", "data"),
+    ("patches.sens.bottom.thickness", 1e-4, "data"), ("boundary.clamped", ["x=L"], "problem"),
+    ("patches.sens.bottom.electrode", "element", "problem"), ("analysis.curvature", "linear", "problem"),
+    ("mesh.nx", 10, "mesh"), ("patches.act.x", [0.0, 0.05], "mesh"), ("plate.length", 0.25, "mesh"),
+    ("title", "api strip", "none"),
+])
+def test_what_a_change_rebuilds(path, value, level):
+    old = read_scene(STRIP)
+    assert change_level(old, read_scene(set_key(STRIP, path, value))) == level
+
+
+# --------------------------------------------------------------------------- reuse and agreement
+def _cli_result(tmp_path, data, backend, name):
+    scene = tmp_path / f"{name}.toml"
+    scene.write_text(dumps(data))
+    out = tmp_path / name
+    cmd = [sys.executable, "-m", "formulation.cli", "run", str(scene), "--quiet", "--backend", backend, "--out", str(out)]
+    proc = subprocess.run(cmd, cwd=REPO, env={**os.environ, **ENV_KEYS}, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads((out / "result.json").read_text())
+
+
+def _same(a, b):
+    """Largest difference between two result dicts' step displacements and sensor voltages."""
+    da = np.array([p["displacement"] for s in a["steps"] for p in s["points"]])
+    db = np.array([p["displacement"] for s in b["steps"] for p in s["points"]])
+    va = np.concatenate([v["voltages"] for v in a["sensor_voltages"].values()])
+    vb = np.concatenate([v["voltages"] for v in b["sensor_voltages"].values()])
+    assert da.shape == db.shape and va.shape == vb.shape
+    return max(np.abs(da - db).max() / np.abs(db).max(), np.abs(va - vb).max() / max(np.abs(vb).max(), 1e-300))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_sweep_reuses_everything_and_equals_the_command_line(tmp_path, backend):
+    sim = Simulation(STRIP, backend=backend, progress=False)
+    first = sim.solve()
+    assert first.timing["meshes_built"] == 1
+    if backend == "fenicsx":
+        assert {"residual", "tangent"} <= set(first.timing["compiled_forms"])
+    for k, (voltage, force) in enumerate([(-80.0, -0.5), (150.0, 0.3)]):
+        sim.set({"patches.act.top.voltage": voltage, "loads.point[0].force": [0.0, 0.0, force]})
+        assert sim.rebuilt == ([] if backend == "fenicsx" else ["model"])
+        uh = sim.solve()
+        assert uh.timing["compiled_forms"] == [] and uh.timing["meshes_built"] == 0
+        data = set_key(set_key(STRIP, "patches.act.top.voltage", voltage), "loads.point[0].force", [0.0, 0.0, force])
+        ref = _cli_result(tmp_path, data, backend, f"point{k}")
+        assert _same(uh.result, ref) < 1e-10  # measured 0 (the same steps, the same numbers)
+        assert ref["scene"]["sha256"] == uh.result["scene"]["sha256"]
+        assert uh.sensor_voltages["sens"][0] == pytest.approx(ref["sensor_voltages"]["sens/bottom/0"]["voltages"][0], rel=1e-10)
+        np.testing.assert_allclose(uh.displacement_at(0.2, 0.01), uh.points["tip"], rtol=1e-12, atol=1e-15)
+
+
+def test_a_mesh_change_rebuilds_and_says_so():
+    """A rebuilt simulation equals one built afresh from the changed scene (nothing of the coarse one left)."""
+    sim = Simulation(STRIP, backend="fenicsx", progress=False)
+    sim.solve()
+    sim.set({"mesh.nx": 16, "patches.act.x": [0.0, 0.075]})
+    assert sim.rebuilt[0] == "mesh" and "spaces, unknowns and forms" in sim.rebuilt[1]
+    fine = sim.solve()
+    assert fine.timing["meshes_built"] == 1 and fine.result["mesh"]["elements"] == 16
+    fresh = Simulation(set_key(set_key(STRIP, "mesh.nx", 16), "patches.act.x", [0.0, 0.075]), progress=False).solve()
+    assert _same(fine.result, fresh.result) < 1e-12  # measured 0
+
+
+def test_a_failed_solve_raises_with_the_converged_part():
+    from formulation import SolveFailed
+
+    sim = Simulation(STRIP, backend="direct", progress=False)
+    sim.set({"analysis.max_iterations": 1, "analysis.max_cutbacks": 0, "loads.point[0].force": [0, 0, -500.0]})
+    with pytest.raises(SolveFailed) as info:
+        sim.solve()
+    assert not info.value.solution.converged and "load factor" in str(info.value)
+    assert not sim.solve(raise_on_failure=False).converged

@@ -1,6 +1,6 @@
 """Carrying states between the two back ends' numberings (for cross-checks only; serial).
 
-The direct back end numbers its unknowns 9 node + 3 kind + i (kind r, r_x, r_y), then one voltage
+The direct back end numbers its unknowns 9 node + 3 kind + i (kind r, r_x, r_y: dofnames.nodal_dofs), then one voltage
 per electrode; the FEniCSx back end numbers them as dolfinx does (formulation.fenicsx.dofs).  The
 two are matched here by what they mean, never by shared code: vertices by their coordinates,
 electrodes by element id (the grid id) and sensor slot.
@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from formulation.physics.dofnames import NODAL_SIZE, nodal_dofs
+
 
 def direct_index(problem, model):
     """(index, free) over this rank's owned FEniCSx unknowns: the direct full-numbering index of each, and
@@ -17,7 +19,7 @@ def direct_index(problem, model):
     lay = problem.layout
     nv = lay.n_vertices
     index = np.full(problem.n_local, -1, dtype=np.int64)
-    index[: 9 * nv] = (9 * node_index(model, problem.V9.tabulate_dof_coordinates()[:nv, :2])[:, None] + np.arange(9)).ravel()
+    index[: NODAL_SIZE * nv] = nodal_dofs(node_index(model, problem.V9.tabulate_dof_coordinates()[:nv, :2])).ravel()
     su = problem.electrodes.slot_unknown
     for c, e in enumerate(problem.mesh.cell_ids):
         for j in range(su.shape[1]):

@@ -46,6 +46,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: the fast tests, in order of increasing cost (seconds each, ~30 s together on the reference machine)
 FAST_TESTS = (
     "tests/formulation/physics/test_histories.py",
+    "tests/formulation/physics/test_dofnames.py",
     "tests/formulation/test_fields.py",
     "tests/formulation/physics/test_laminate.py",
     "tests/formulation/algorithms/test_generalized_alpha.py",
@@ -114,12 +115,13 @@ def _support_mutations():
                                 f"        for edge in (e for e in edges if (kind, e) != ({kind!r}, {edge!r})):\n"))
     return out + [
         _support("direct-clamp-ry-free", "support clamped (direct)", "a clamp leaves r_y free", model,
-                 "[:, None] + np.arange(9)).ravel())", "[:, None] + np.arange(6)).ravel())"),
+                 'CLAMPED, PINNED = NODAL_DOFS, kind_names("r")', 'CLAMPED, PINNED = kind_names("r", "r_x"), kind_names("r")'),
         _support("direct-pin-z-free", "support pinned (direct)", "a pin leaves r_z free", model,
-                 "[:, None] + np.arange(3)).ravel())", "[:, None] + np.arange(2)).ravel())"),
+                 'CLAMPED, PINNED = NODAL_DOFS, kind_names("r")', 'CLAMPED, PINNED = NODAL_DOFS, ("u_x", "u_y")'),
         _support("fenicsx-clamp-ry-free", "support clamped (FEniCSx)", "a clamp leaves r_y free", dofs,
-                 '"clamped": tuple(range(9))', '"clamped": tuple(range(6))'),
-        _support("fenicsx-pin-z-free", "support pinned (FEniCSx)", "a pin leaves r_z free", dofs, '"pinned": (0, 1, 2)}', '"pinned": (0, 1)}'),
+                 '"clamped": NODAL_DOFS', '"clamped": kind_names("r", "r_x")'),
+        _support("fenicsx-pin-z-free", "support pinned (FEniCSx)", "a pin leaves r_z free", dofs,
+                 '"pinned": kind_names("r")}', '"pinned": ("u_x", "u_y")}'),
         _support("fenicsx-edge-y=W-at-length", "support edges (FEniCSx)", "the edge y = W placed at y = L", dofs,
                  '"y=W": (1, width)}', '"y=W": (1, length)}'),
     ]

@@ -1,8 +1,8 @@
 """The global unknowns of the FEniCSx back end, numbered by dolfinx, and their map to the cell's Adini coefficients.
 
-Unknowns.  A vertex space V9 (P1 Lagrange, 9 components per vertex: r, r_x, r_y, component
-3 * kind + i as in formulation.physics.shape) carries the physical nodal coordinates, so numbering,
-ownership and ghosts are dolfinx's; after the owned vertex coordinates each rank owns its sensor
+Unknowns.  A vertex space V9 (P1 Lagrange, 9 components per vertex: r, r_x, r_y, in the order of the
+names of formulation.physics.dofnames) carries the physical nodal coordinates, so numbering, ownership
+and ghosts are dolfinx's; after the owned vertex coordinates each rank owns its sensor
 electrode voltages: one per (cell, sensor layer) with an element electrode, and rank 0 one per
 patch-electrode layer.  Rank r owns the unknowns [offset_r, offset_r + 9 * owned vertices + electrodes).
 
@@ -17,8 +17,9 @@ Residual and tangent are R_u = P^T R_cells - F, K_u = P^T K_cells P.  This is ex
 (the slopes stay physical; shared reference-scaled slopes would not be).
 
 Supports.  Facets on a plate edge by dolfinx's locate_entities_boundary, the vertex DOFs on them by
-locate_dofs_topological: clamped fixes all 9 components, pinned r only, a [[boundary.fix]] its
-components (on an edge with their derivative along it; at a node, the vertex by locate_entities).
+locate_dofs_topological: clamped fixes all 9 coordinates, pinned r only, a symmetry plane its
+SYMMETRY_DOFS, a [[boundary.fix]] its components (on an edge with their derivative along it; at a node,
+the vertex by locate_entities), each selected by name (dofnames.nodal_dofs).
 They keep their reference values, or a prescribed displacement lam d set before each load step's
 Newton solve: their rows of K are the identity and their residual is zero (the dirichletbc pattern).
 """
@@ -34,11 +35,12 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from formulation.fenicsx import fem_compat as fc
-from formulation.physics.scene import SYMMETRY_COORDINATES
+from formulation.physics.dofnames import NODAL_DOFS, NODAL_SIZE, coordinate, kind_names, nodal_dofs, reference_coordinates
+from formulation.physics.scene import SYMMETRY_DOFS
 
-NCOMP = 9  # r, r_x, r_y per vertex
-#: which vertex components a support fixes
-SUPPORT_COMPONENTS = {"clamped": tuple(range(9)), "pinned": (0, 1, 2)}
+NCOMP = NODAL_SIZE  # r, r_x, r_y per vertex
+#: which nodal coordinates a support fixes
+SUPPORT_DOFS = {"clamped": NODAL_DOFS, "pinned": kind_names("r")}
 
 
 def vertex_space(dm):
@@ -143,11 +145,11 @@ def map_entries(dg_tables, sensor_table, vertex_table, layout, corners):
 
     for i, dg in enumerate(dg_tables):
         for v in range(4):
-            unknown = layout.vertex_unknown[NCOMP * vertex_table[:, v]]  # component 0 of vertex v
-            add(dg[:, 3 * v], unknown + i, np.ones(C))  # value
+            unknown = layout.vertex_unknown[nodal_dofs(vertex_table[:, v])]  # (cells, 9): the coordinates of vertex v
+            add(dg[:, 3 * v], unknown[:, coordinate("r", i)], np.ones(C))  # value
             for kind, e in ((1, e1), (2, e2)):  # d/dxi, d/deta = e . (r_x, r_y)
-                add(dg[:, 3 * v + kind], unknown + 3 + i, e[:, 0])
-                add(dg[:, 3 * v + kind], unknown + 6 + i, e[:, 1])
+                add(dg[:, 3 * v + kind], unknown[:, coordinate("r_x", i)], e[:, 0])
+                add(dg[:, 3 * v + kind], unknown[:, coordinate("r_y", i)], e[:, 1])
     su = layout.electrodes.slot_unknown
     for j in range(su.shape[1]):
         has = su[:, j] >= 0
@@ -188,21 +190,21 @@ def _support_blocks(scene, dm, V9, layout, edge=None, at=None):
 
 
 def support_unknowns(scene, dm, V9, layout):
-    """Global indices (owned by this rank) of the supported coordinates: clamped, pinned and symmetry edges
-    (formulation.physics.scene.SYMMETRY_COORDINATES), and each [[boundary.fix]]'s components (on an edge with
-    their derivative along it, Fix.coordinates)."""
+    """Global indices (owned by this rank) of the supported coordinates: clamped, pinned (SUPPORT_DOFS) and
+    symmetry edges (formulation.physics.scene.SYMMETRY_DOFS), and each [[boundary.fix]]'s components (on an
+    edge with their derivative along it, Fix.dof_names)."""
     dm.topology.create_connectivity(dm.topology.dim - 1, dm.topology.dim)
     fixed = []
     for kind, edges in (("clamped", scene.clamped), ("pinned", scene.pinned)):
         for edge in edges:
             blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
-            fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(SUPPORT_COMPONENTS[kind])).ravel())
+            fixed.append(nodal_dofs(blocks, SUPPORT_DOFS[kind], layout.offset).ravel())
     for edge in scene.symmetry:
         blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
-        fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(SYMMETRY_COORDINATES[edge[0]])).ravel())
+        fixed.append(nodal_dofs(blocks, SYMMETRY_DOFS[edge[0]], layout.offset).ravel())
     for fx in scene.fixes:
         blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
-        fixed.append((layout.offset + NCOMP * blocks[:, None] + np.array(fx.coordinates())).ravel())
+        fixed.append(nodal_dofs(blocks, fx.dof_names(), layout.offset).ravel())
     return np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=np.int64)
 
 
@@ -212,17 +214,17 @@ def prescribed_unknowns(scene, dm, V9, layout):
     for fx in scene.fixes:
         if fx.prescribed():
             blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
-            for comp, d in fx.prescribed().items():
-                values.update({int(layout.offset + NCOMP * b + comp): d for b in blocks})
+            for name, d in fx.prescribed().items():
+                values.update({int(i): d for i in nodal_dofs(blocks, (name,), layout.offset).ravel()})
     index = np.array(sorted(values), dtype=np.int64)
     return index, np.array([values[i] for i in index], dtype=float)
 
 
 def reference_state(V9, layout):
-    """This rank's owned values of the reference configuration: r = X, r_x = e_x, r_y = e_y, voltages 0."""
+    """This rank's owned values of the reference configuration: r = X, r_x = e_x, r_y = e_y, voltages 0
+    (formulation.physics.dofnames.reference_coordinates)."""
     ref = fem.Function(V9)
-    one, zero = (lambda x: np.ones(x.shape[1])), (lambda x: np.zeros(x.shape[1]))
-    ref.interpolate(lambda x: np.vstack([x[0], x[1], zero(x), one(x), zero(x), zero(x), zero(x), one(x), zero(x)]))
+    ref.interpolate(lambda x: np.ascontiguousarray(reference_coordinates(x[:2].T).T))
     out = np.zeros(layout.n_local)
     out[: NCOMP * layout.n_vertices] = ref.x.array[: NCOMP * layout.n_vertices]
     return out

@@ -41,6 +41,7 @@ from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.dynamic_problem import DynamicProblem
 from formulation.fenicsx.output import write_time_series
 from formulation.fenicsx.static import default_linear_solver, mark_symmetric, solve_static
+from formulation.physics.dofnames import kind_names, nodal_indices
 
 #: relative tolerance of the converged eigenpairs (SLEPc's residual norm, relative to the eigenvalue)
 TOLERANCE = 1e-12
@@ -93,7 +94,7 @@ def mode_fields(problem, x):
     owned cell, scaled so that the largest displacement component over all ranks is +1."""
     n = problem.layout.n_vertices
     dq = x.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP).copy()
-    disp = dq[:, :3]
+    disp = dq[:, nodal_indices(kind_names("r"))]  # u_x, u_y, u_z
     local = float(np.abs(disp).max(initial=0.0))
     biggest = problem.comm.allreduce(local, op=MPI.MAX)
     rank = problem.comm.allreduce(problem.comm.rank if local == biggest else problem.comm.size, op=MPI.MIN)

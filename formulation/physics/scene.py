@@ -14,6 +14,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from formulation.physics.dofnames import dof_name
 from formulation.physics.histories import CONSTANT, parse_history
 from formulation.physics.laminate import make_section, place_layers
 from formulation.physics.numbers import as_number, short_repr
@@ -96,10 +97,10 @@ class LineLoad:
 
 #: the components a [[boundary.fix]] can name, and their index in r
 FIX_COMPONENTS = ("ux", "uy", "uz")
-#: the nodal coordinates (3 * kind + component; kind 0 r, 1 r_x, 2 r_y) a symmetry plane fixes: on x = const
-#: u_x and its derivative along the plane (r_y,x), and the normal derivatives of u_y and w (r_x,y, r_x,z);
-#: on y = const the same with x and y exchanged
-SYMMETRY_COORDINATES = {"x": (0, 4, 5, 6), "y": (1, 4, 6, 8)}
+#: the nodal coordinates (formulation.physics.dofnames) a symmetry plane fixes: on x = const u_x, the normal
+#: derivatives of u_y and w (u_y,x, u_z,x) and the derivative of u_x along the plane (u_x,y); on y = const the
+#: same with x and y exchanged
+SYMMETRY_DOFS = {"x": ("u_x", "u_y,x", "u_z,x", "u_x,y"), "y": ("u_y", "u_y,x", "u_x,y", "u_z,y")}
 
 
 @dataclass(frozen=True)
@@ -112,15 +113,15 @@ class Fix:
     edge: str | None = None
     at: tuple | None = None
 
-    def coordinates(self):
-        """The nodal coordinates (3 * kind + component) it fixes: r, and on an edge also the derivative along
-        it (r_y on x = 0 / L, r_x on y = 0 / W), which the edge's fixed r determines."""
-        kinds = (0,) if self.edge is None else (0, 2) if self.edge.startswith("x") else (0, 1)
-        return tuple(3 * k + c for k in kinds for c in self.components)
+    def dof_names(self):
+        """The nodal coordinates (formulation.physics.dofnames) it fixes: its components of r, and on an edge also
+        their derivative along it (r_y on x = 0 / L, r_x on y = 0 / W), which the edge's fixed r determines."""
+        kinds = ("r",) if self.edge is None else ("r", "r_y") if self.edge.startswith("x") else ("r", "r_x")
+        return tuple(dof_name(k, c) for k in kinds for c in self.components)
 
     def prescribed(self):
-        """{coordinate: displacement at full load} of the nonzero prescribed values (the r components)."""
-        return {c: d for c, d in zip(self.components, self.displacement, strict=True) if d != 0.0}
+        """{nodal coordinate name: displacement at full load} of the nonzero prescribed values (components of r)."""
+        return {dof_name("r", c): d for c, d in zip(self.components, self.displacement, strict=True) if d != 0.0}
 
 
 @dataclass(frozen=True)
@@ -201,7 +202,7 @@ class Scene:
     pressure_loads: tuple = ()
     line_loads: tuple = ()
     fixes: tuple = ()
-    symmetry: tuple = ()  # edges that are symmetry planes (SYMMETRY_COORDINATES)
+    symmetry: tuple = ()  # edges that are symmetry planes (SYMMETRY_DOFS)
     gravity: tuple | None = None  # (gx, gy, gz) m/s^2
     gravity_history: str = "constant"
     path: str = ""

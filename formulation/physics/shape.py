@@ -19,8 +19,9 @@ import numpy as np
 #: reference coordinates of the paper's nodes 1, 2, 3, 4
 NODES = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 
-#: what each of the 12 DOFs is, in the paper's order S1..S12
-DOFNAMES = tuple(name for _ in range(4) for name in ("u", "u_x", "u_y"))
+#: what each of the 12 DOFs is, in the paper's order S1..S12: the value and the x, y derivatives at a node
+#: (a comma marks a derivative; the nodal coordinates of the vector field: formulation.physics.dofnames)
+DOFNAMES = tuple(name for _ in range(4) for name in ("u", "u,x", "u,y"))
 
 #: exponents (a, b) of the monomials xi^a eta^b spanning the Adini element
 MONOMIALS = np.array(

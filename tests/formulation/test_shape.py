@@ -48,7 +48,7 @@ def test_nodality():
         t = shape.tabulate(np.array([xi]), np.array([eta]), l, w)
         rows += [t[""][0, 0], t["x"][0, 0], t["y"][0, 0]]
     assert np.abs(np.array(rows) - np.eye(12)).max() < 1e-13
-    assert shape.DOFNAMES[:3] == ("u", "u_x", "u_y")
+    assert shape.DOFNAMES[:3] == ("u", "u,x", "u,y")
 
 
 def test_partition_of_unity_and_linear_reproduction():

@@ -24,7 +24,11 @@ from __future__ import annotations
 import numpy as np
 
 from formulation.physics import shape
-from formulation.physics.scene import SYMMETRY_COORDINATES
+from formulation.physics.dofnames import NODAL_DOFS, kind_names, nodal_dofs
+from formulation.physics.scene import SYMMETRY_DOFS
+
+#: the nodal coordinates a clamped and a pinned edge fix: all of them; r
+CLAMPED, PINNED = NODAL_DOFS, kind_names("r")
 
 
 def element_pressures(mesh, pressure_loads, follower):
@@ -54,7 +58,7 @@ def body_force_groups(scene, model):
 def _element_vector_to_global(model, fe):
     """Nodal forces (9 * nodes,) from element forces (E, 12, 3) on the shape functions."""
     out = np.zeros(model.num_q)
-    dofs = (9 * model.mesh.elements[:, :, None] + np.arange(9)[None, None, :]).reshape(-1, 12, 3)
+    dofs = nodal_dofs(model.mesh.elements).reshape(-1, 12, 3)
     np.add.at(out, dofs, fe)
     return out
 
@@ -125,17 +129,16 @@ def supported_coordinates(scene, mesh):
     fixed supports."""
     fixed, prescribed = [], {}
     for edge in scene.clamped:
-        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(9)).ravel())
+        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), CLAMPED).ravel())
     for edge in scene.pinned:
-        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + np.arange(3)).ravel())
+        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), PINNED).ravel())
     for edge in scene.symmetry:
-        coords = np.array(SYMMETRY_COORDINATES[edge[0]])
-        fixed.append((9 * mesh.nodes_on_edge(edge, scene.length, scene.width)[:, None] + coords).ravel())
+        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), SYMMETRY_DOFS[edge[0]]).ravel())
     for fx in scene.fixes:
         nodes = mesh.nodes_on_edge(fx.edge, scene.length, scene.width) if fx.edge else np.array([node_at(mesh, fx.at)])
-        fixed.append((9 * nodes[:, None] + np.array(fx.coordinates())).ravel())
-        for comp, d in fx.prescribed().items():
-            prescribed.update({int(9 * k + comp): d for k in nodes})
+        fixed.append(nodal_dofs(nodes, fx.dof_names()).ravel())
+        for name, d in fx.prescribed().items():
+            prescribed.update({int(k): d for k in nodal_dofs(nodes, (name,)).ravel()})
     fixed = np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=int)
     return fixed, prescribed
 

@@ -37,6 +37,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from formulation.algorithms.eigen import buckling_entries, difference_step, frequency_entries
+from formulation.physics.dofnames import NODAL_SIZE, kind_names, nodal_indices
 from verification.direct.model import element_mass
 
 
@@ -82,9 +83,10 @@ def normalised(system, x, G):
     model = system.model
     q = np.zeros(model.num_q)
     q[system.free] = x
-    dq = q.reshape(-1, 9)
-    k = np.argmax(np.abs(dq[:, :3]))
-    scale = 1.0 / dq[:, :3].flat[k]
+    dq = q.reshape(-1, NODAL_SIZE)
+    disp = dq[:, nodal_indices(kind_names("r"))]
+    k = np.argmax(np.abs(disp))
+    scale = 1.0 / disp.flat[k]
     phi = (G @ x) * scale if G is not None else np.zeros(model.num_phi)
     return dq * scale, phi
 

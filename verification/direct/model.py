@@ -5,8 +5,8 @@ Layers of the maths, as in scikit-fem: mesh (:mod:`meshes.structured`) -> elemen
 (:mod:`verification.direct.kinematics`) -> element vectors/matrices (:func:`element_kernels`) ->
 assembly (:class:`Assembler`).
 
-Unknowns: 9 coordinates per node, [r, r_x, r_y] (global DOF 9*node + 3*kind + component), and
-one voltage per sensor electrode.  The total potential (electric enthalpy minus external work)
+Unknowns: 9 coordinates per node, [r, r_x, r_y] (global DOF 9*node + 3*kind + component, named in
+:mod:`formulation.physics.dofnames`), and one voltage per sensor electrode.  The total potential (electric enthalpy minus external work)
 
     Pi(q, phi) = sum_e int_e [psi(eps_m, kappa; phi) - 1/2 sum_k permittivity_k E3_k^2 h_k] dA - F.q
 
@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from formulation.physics import shape
+from formulation.physics.dofnames import NODAL_SIZE, nodal_dofs, reference_coordinates
 from formulation.physics.laminate import M_VOIGT, field_sign
 from formulation.physics.section_data import cover_data
 from meshes import element_patches, mesh_for_scene
@@ -131,7 +132,7 @@ class Model:
 
     @property
     def num_q(self):
-        return 9 * self.mesh.num_nodes
+        return NODAL_SIZE * self.mesh.num_nodes
 
     @property
     def num_phi(self):
@@ -139,7 +140,7 @@ class Model:
 
     def element_dofs(self):
         """(E, 36) global q DOFs of each element in local order 9*(node) + 3*kind + comp."""
-        return (9 * self.mesh.elements[:, :, None] + np.arange(9)[None, None, :]).reshape(-1, 36)
+        return nodal_dofs(self.mesh.elements).reshape(-1, 36)
 
 
 def build_model(scene, mesh=None, form=None, quadrature=None):
@@ -177,23 +178,18 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
             electrodes[k].elements.append(e)
             sensor_dof[e, j] = k
 
-    # reference configuration r = X, r_x = e_x, r_y = e_y
-    q0 = np.zeros((mesh.num_nodes, 9))
-    q0[:, 0:2] = mesh.nodes
-    q0[:, 3] = 1.0
-    q0[:, 7] = 1.0
-    q0 = q0.ravel()
+    q0 = reference_coordinates(mesh.nodes).ravel()  # r = X, r_x = e_x, r_y = e_y
 
     fixed, prescribed = supported_coordinates(scene, mesh)
 
-    f_ext = np.zeros(9 * mesh.num_nodes)
+    f_ext = np.zeros(NODAL_SIZE * mesh.num_nodes)
     load_groups = {}
     for load in scene.point_loads:
         e, x, y = mesh.locate(load.at)
         vals = shape.tabulate(np.array([x]), np.array([y]), mesh.l[e:e + 1], mesh.w[e:e + 1])[""][0, 0]
-        dofs = (9 * mesh.elements[e][:, None] + np.arange(9)).reshape(12, 3)
+        dofs = nodal_dofs(mesh.elements[e]).reshape(12, 3)
         np.add.at(f_ext, dofs, vals[:, None] * np.asarray(load.force)[None, :])
-        np.add.at(load_groups.setdefault(load.history, np.zeros(9 * mesh.num_nodes)), dofs, vals[:, None] * np.asarray(load.force)[None, :])
+        np.add.at(load_groups.setdefault(load.history, np.zeros(NODAL_SIZE * mesh.num_nodes)), dofs, vals[:, None] * np.asarray(load.force)[None, :])
 
     model = Model(scene, mesh, form, sign, quadrature or scene.analysis.quadrature, A, B, D, n_act, m_act, w_act, cs, zs,
                   ks, sensor_dof, electrodes, sections, cover, q0, fixed, f_ext,

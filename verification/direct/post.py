@@ -6,6 +6,7 @@ import numpy as np
 
 from formulation.fields import Grid, cover_ids
 from formulation.physics import shape
+from formulation.physics.dofnames import NODAL_SIZE, kind_names, nodal_dofs, nodal_indices
 from formulation.physics.sampling import sample_plate
 from verification.direct.kinematics import epsilon_m, kappa
 from verification.direct.model import DERIVS
@@ -16,7 +17,7 @@ def point_displacement(model, q, at):
     mesh = model.mesh
     e, xi, eta = mesh.locate(at)
     vals = shape.tabulate(np.array([xi]), np.array([eta]), mesh.l[e:e + 1], mesh.w[e:e + 1])[""][0, 0]
-    qe = q[(9 * mesh.elements[e][:, None] + np.arange(9)).ravel()].reshape(12, 3)
+    qe = q[nodal_dofs(mesh.elements[e]).ravel()].reshape(12, 3)
     return vals @ qe - np.array([at[0], at[1], 0.0])
 
 
@@ -45,8 +46,8 @@ def element_sensor_field(model, phi):
 
 def nodal_displacements(model, q):
     """Displacement r - X at the mesh nodes: (nodes, 3)."""
-    qn = q.reshape(-1, 9)
-    return qn[:, 0:3] - np.column_stack([model.mesh.nodes, np.zeros(model.mesh.num_nodes)])
+    qn = q.reshape(-1, NODAL_SIZE)
+    return qn[:, nodal_indices(kind_names("r"))] - np.column_stack([model.mesh.nodes, np.zeros(model.mesh.num_nodes)])
 
 
 def strains_at(model, q, at):
@@ -54,7 +55,7 @@ def strains_at(model, q, at):
     mesh = model.mesh
     e, xi, eta = mesh.locate(at)
     tab = shape.tabulate(np.array([xi]), np.array([eta]), mesh.l[e:e + 1], mesh.w[e:e + 1])
-    qe = q[(9 * mesh.elements[e][:, None] + np.arange(9)).ravel()].reshape(12, 3)
+    qe = q[nodal_dofs(mesh.elements[e]).ravel()].reshape(12, 3)
     g = np.concatenate([tab[d][0, 0] @ qe for d in DERIVS])
     return epsilon_m(g)[0], kappa(g, model.form, np.array([0.0, 0.0, 1.0]))[0]
 

@@ -144,3 +144,56 @@ def test_a_failed_solve_raises_with_the_converged_part():
         sim.solve()
     assert not info.value.solution.converged and "load factor" in str(info.value)
     assert not sim.solve(raise_on_failure=False).converged
+
+
+# --------------------------------------------------------------------------- the extension point
+PLATE = {
+    "title": "pressure plate", "plate": {"length": 0.4, "width": 0.2},
+    "materials": {"al": {"youngs_modulus": 70e9, "poisson_ratio": 0.3}},
+    "laminate": {"base": {"material": "al", "thickness": 2e-3}},
+    "mesh": {"nx": 6, "ny": 3}, "boundary": {"clamped": ["x=0"]},
+    "analysis": {"load_steps": 3},
+    "outputs": {"points": [{"name": "tip", "at": [0.4, 0.1]}, {"name": "side", "at": [0.2, 0.0]}]},
+}
+
+
+@pytest.mark.skipif(BACKENDS[1].marks and BACKENDS[1].marks[0].args[0], reason="no dolfinx")
+def test_an_extra_energy_of_a_pressure_equals_the_scenes_pressure_load():
+    """Pi_extra = -int p w dA is the dead pressure's potential: the same deflections as [[loads.pressure]] (its own
+    code path, formulation/fenicsx/loads.py), at large deflection (w/L ~ 0.2)."""
+    p = 4000.0
+    ref = Simulation({**PLATE, "loads": {"pressure": [{"value": p}]}}, progress=False).solve()
+    # the scene needs a load: a point force of 0 N at the tip
+    data = {**PLATE, "loads": {"point": [{"at": [0.4, 0.1], "force": [0.0, 0.0, 0.0]}]}}
+    uh = Simulation(data, progress=False, extra_energy=lambda ctx: -ctx.constant("p", p) * ctx.u[2] * ctx.dA).solve()
+    assert ref.points["tip"][2] > 0.05
+    for name in ("tip", "side"):
+        np.testing.assert_allclose(uh.points[name], ref.points[name], rtol=1e-9, atol=1e-12)  # measured 2e-15
+
+
+@pytest.mark.skipif(BACKENDS[1].marks and BACKENDS[1].marks[0].args[0], reason="no dolfinx")
+def test_the_extra_energys_tangent_is_the_derivative_of_its_residual():
+    """K of a Winkler-plus-cubic foundation 1/2 k w^2 + 1/4 c w^4 against central differences of R."""
+    data = {**PLATE, "loads": {"point": [{"at": [0.4, 0.1], "force": [0.0, 0.0, 50.0]}]}}
+    sim = Simulation(data, progress=False,
+                     extra_energy=lambda ctx: (0.5 * 1e6 * ctx.u[2] ** 2 + 0.25 * 1e9 * ctx.u[2] ** 4) * ctx.dA)
+    uh = sim.solve()
+    problem = sim._session.problem
+    u = uh._outcome.state.u
+    K = problem.tangent(u, 1.0)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        d = u.duplicate()
+        d.setArray(rng.standard_normal(d.getLocalSize()) * 1e-6)
+        d.array[problem.fixed_local] = 0.0
+        plus, minus = u.copy(), u.copy()
+        plus.axpy(1.0, d)
+        minus.axpy(-1.0, d)
+        fd = problem.residual(plus, 1.0, problem.new_residual_vector()) - problem.residual(minus, 1.0, problem.new_residual_vector())
+        Kd = K.createVecLeft()
+        K.mult(d, Kd)
+        fd.scale(0.5)
+        Kd.array[problem.fixed_local] = 0.0
+        assert (fd - Kd).norm() <= 1e-6 * Kd.norm()  # measured 1e-9 (central differences, h = 1e-6)
+    with pytest.raises(SceneError, match="extra_energy: the direct back end"):
+        Simulation(data, backend="direct", extra_energy=lambda ctx: 0 * ctx.dA)

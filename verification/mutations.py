@@ -47,6 +47,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST_TESTS = (
     "tests/formulation/physics/test_histories.py",
     "tests/formulation/physics/test_dofnames.py",
+    "tests/formulation/test_api.py",
     "tests/formulation/test_fields.py",
     "tests/formulation/physics/test_laminate.py",
     "tests/formulation/algorithms/test_generalized_alpha.py",

@@ -197,3 +197,17 @@ def test_the_extra_energys_tangent_is_the_derivative_of_its_residual():
         assert (fd - Kd).norm() <= 1e-6 * Kd.norm()  # measured 1e-9 (central differences, h = 1e-6)
     with pytest.raises(SceneError, match="extra_energy: the direct back end"):
         Simulation(data, backend="direct", extra_energy=lambda ctx: 0 * ctx.dA)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_change_the_mesh_refuses_leaves_the_simulation_as_it_was(backend):
+    """A patch edge off the 8-element grid is refused by the mesher (after the scene parser accepted it): the
+    simulation keeps its mesh, problem and scene, and solves as before."""
+    sim = Simulation(STRIP, backend=backend, progress=False)
+    before = sim.solve().points["tip"]
+    with pytest.raises(SceneError, match=r"patches\[0\]\.x"):
+        sim.set("patches.act.x", [0.0, 0.033])
+    assert sim.scene.patches[0].x == (0.0, 0.1)
+    again = sim.solve()
+    assert again.timing["meshes_built"] == 0
+    np.testing.assert_array_equal(again.points["tip"], before)

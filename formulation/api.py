@@ -184,8 +184,8 @@ class Simulation:
     ``petsc_options`` a dict ({"ksp_type": "gmres"}) or the command line's string.
     """
 
-    def __init__(self, scene, backend="fenicsx", comm=None, curvature=None, petsc_options=None, extra_energy=None,
-                 progress=True, jit_options=None, out=None):
+    def __init__(self, scene, backend="fenicsx", *, comm=None, curvature=None, petsc_options=None, extra_energy=None,
+                 progress=True, jit_options=None):
         if backend not in BACKENDS:
             raise SceneError(f"backend: {backend!r} is not one of {', '.join(BACKENDS)}")
         if backend == "direct" and petsc_options:
@@ -194,8 +194,6 @@ class Simulation:
             petsc_options = _parse_petsc(petsc_options)
         self.options = Options(backend, curvature, petsc_options, progress, jit_options)
         self.scene = read_scene(scene)
-        if out is not None:  # refused before anything is built (formulation.results.out_path_problem)
-            _check_out(out)
         self.rebuilt = ["mesh", "spaces, unknowns and forms"]
         self._session = _session(self.scene, self.options, comm, extra_energy)
         self.comm = getattr(self._session, "comm", None)
@@ -234,13 +232,12 @@ class Simulation:
         return self
 
     def get(self, path):
-        """The scene value at a key path (as the scene's tables hold it)."""
-        node, where = self.scene.raw, ""
+        """The scene value at a key path, as the scene's tables hold it (a default not written there is absent)."""
+        node = self.scene.raw
         for tok in parse_key(path):
-            if not isinstance(node, (dict, list)) or (isinstance(node, dict) and tok not in node):
-                raise SceneError(f"{path}: no such key in the scene")
-            node = _step(node, tok, where)
-            where = path
+            if isinstance(node, dict) and tok not in node or not isinstance(node, (dict, list)):
+                raise SceneError(f"{path}: not in the scene's tables (a default is not written there: see the README)")
+            node = _step(node, tok, path)
         return copy.deepcopy(node)
 
     def solve(self, raise_on_failure=True):
@@ -289,10 +286,11 @@ def _parse_petsc(text):
     return parse_petsc_options(text)
 
 
-def _check_out(out):
+def check_out(out):
+    """An output directory that cannot be written is refused before anything is built (SceneError)."""
     from formulation.results import out_path_problem
 
-    if problem := out_path_problem(out):
+    if out is not None and (problem := out_path_problem(out)):
         raise SceneError(problem)
 
 

@@ -68,10 +68,12 @@ KINDS = ("static", "dynamic", "modal", "buckling")
 def run_fenicsx(scene, out=None, progress=True, form=None, petsc_options=None, comm=None, jit_options=None):
     """Solve a scene with dolfinx, write its files to ``out`` (when given): (result, ok), ok False when the
     solve stopped early (the result then holds the converged part).  Short for formulation.api.Simulation."""
-    from formulation.api import Simulation
+    from formulation.api import Simulation, check_out
+
+    check_out(out)
 
     sim = Simulation(scene, "fenicsx", comm=comm, curvature=form, petsc_options=petsc_options, jit_options=jit_options,
-                     progress=progress, out=out)
+                     progress=progress)
     solution = sim.solve(raise_on_failure=False)
     if out is not None:
         solution.write(out)

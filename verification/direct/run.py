@@ -76,9 +76,11 @@ def write_mode_fields(out_dir, model, shapes):
 def run_direct(scene, out=None, progress=True, form=None):
     """Solve a scene with the direct back end, write its files to ``out`` (when given): (result, ok), ok False
     when the solve stopped early (the result then holds the converged part).  Short for formulation.api.Simulation."""
-    from formulation.api import Simulation
+    from formulation.api import Simulation, check_out
 
-    sim = Simulation(scene, "direct", curvature=form, progress=progress, out=out)
+    check_out(out)
+
+    sim = Simulation(scene, "direct", curvature=form, progress=progress)
     solution = sim.solve(raise_on_failure=False)
     if out is not None:
         solution.write(out)

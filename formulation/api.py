@@ -122,7 +122,12 @@ def set_key(data, path, value):
             raise SceneError(f"{path}: {where} is a list of {len(node)} item(s); name one by [i]")
     elif isinstance(last, int):
         raise SceneError(f"{path}: {where or 'the scene'} is a table, not a list")
-    node[last] = _plain(value)
+    if value is None:  # TOML has no null: None removes the key (back to its default)
+        if isinstance(node, list):
+            raise SceneError(f"{path}: an item of a list cannot be removed by None; set the list")
+        node.pop(last, None)
+    else:
+        node[last] = _plain(value)
     return out
 
 
@@ -210,8 +215,9 @@ class Simulation:
         """Change scene values by key path: ``set("patches.act.top.voltage", 120.0)``, or several at once with a
         dict ``set({"loads.point[0].force": [0, 0, -2.0], "analysis.load_steps": 4})``.
 
-        Lists of tables are indexed by their items' ``name`` or by ``[i]``; ``"extra.NAME"`` sets a constant of
-        the extra energy.  The new scene is validated as a scene file is (SceneError; the simulation is then
+        Lists of tables are indexed by their items' ``name`` or by ``[i]``; ``None`` removes a key (its default
+        again: ``set({"analysis.kind": "modal", "analysis.end_time": None, ...})``); ``"extra.NAME"`` sets a
+        constant of the extra energy.  The new scene is validated as a scene file is (SceneError; the simulation is then
         unchanged).  A value that keeps the mesh and the unknowns reuses everything built; one that changes them
         rebuilds what it must and says what (``self.rebuilt``, the log, and with ``progress`` stderr)."""
         changes = path if isinstance(path, Mapping) else {path: value}

@@ -211,3 +211,50 @@ def test_a_change_the_mesh_refuses_leaves_the_simulation_as_it_was(backend):
     again = sim.solve()
     assert again.timing["meshes_built"] == 0
     np.testing.assert_array_equal(again.points["tip"], before)
+
+
+def test_the_version_is_the_projects_everywhere(capsys, tmp_path):
+    import tomllib
+
+    import formulation
+    from formulation.cli import main
+
+    declared = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
+    assert formulation.__version__ == declared
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0 and capsys.readouterr().out.strip() == f"ancf-plate {declared}"
+    uh = Simulation(STRIP, backend="direct", progress=False).solve()
+    assert uh.result["version"] == declared and uh.result["scene"]["tables"] == STRIP
+    import hashlib
+
+    text = json.dumps(STRIP, sort_keys=True, separators=(",", ":"))
+    assert uh.result["scene"]["sha256"] == hashlib.sha256(text.encode()).hexdigest()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_dynamic_and_modal_solutions_read_their_states(backend):
+    """displacement_at(t=...) of a dynamic run equals the history's output point at that time (two code paths: the
+    record's unknowns interpolated now, the result's entry at the end of the run); after a set of the analysis kind
+    the same simulation gives its modes, and after a set of the electrodes it rebuilds nothing."""
+    data = {**STRIP, "histories": {"drive": {"kind": "harmonic", "frequency": 40.0, "amplitude": 1.0}},
+            "analysis": {"kind": "dynamic", "end_time": 0.004, "time_step": 5e-4}}
+    data = set_key(data, "patches.act.top.history", "drive")
+    sim = Simulation(data, backend=backend, progress=False)
+    uh = sim.solve()
+    h = uh.history
+    assert len(h["t"]) == 9 and h["t"][-1] == pytest.approx(0.004)
+    for k in (3, -1):
+        np.testing.assert_allclose(uh.displacement_at(0.2, 0.01, t=h["t"][k]), [h[f"tip_u{c}"][k] for c in "xyz"], rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(uh.displacement_at(0.2, 0.01, step=3), uh.displacement_at(0.2, 0.01, t=h["t"][3]), rtol=0, atol=0)
+    with pytest.raises(ValueError, match="not a recorded time"):
+        uh.displacement_at(0.2, 0.01, t=1.234e-4)
+    sim.set({"analysis.kind": "modal", "analysis.modes": 2, "analysis.end_time": None, "analysis.time_step": None,
+             "patches.act.top.history": None, "histories": None})  # None: the key removed (modal has no histories)
+    open_modes = sim.solve().modes
+    sim.set("analysis.electrodes", "short")
+    short = sim.solve()
+    assert short.timing["compiled_forms"] == [] and short.timing["meshes_built"] == 0
+    assert [m.index for m in short.modes] == [1, 2] and all(m.shape is not None for m in short.modes)
+    # open electrodes stiffen the strip (the piezo coupling): each open frequency above the short one
+    assert all(o.frequency > s.frequency for o, s in zip(open_modes, short.modes, strict=True))

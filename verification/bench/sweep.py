@@ -84,7 +84,7 @@ def main(argv=None):
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     n = 3 if args.quick else args.points
-    forces = [-15.0 + 5.0 * k for k in range(n)]
+    forces = [-15.0 + 4.0 * k for k in range(n)]
     header(f"case 1 sweep of the tip force, {n} points, {args.backend} back end: API (one Simulation) against the CLI")
     with tempfile.TemporaryDirectory() as tmp:
         api = api_points(forces, args.backend, cold_cache=str(Path(tmp) / "cache") if args.cold else None)
@@ -93,11 +93,12 @@ def main(argv=None):
     for (wall, rss, tip), a in zip(cli, api, strict=True):
         built = f"{a['meshes']} mesh, {len(a['compiled'])} form(s)"
         print(f"  {a['force']:8.1f} {wall:7.2f} {rss:7.0f} {a['wall']:7.2f} {a['rss_mb']:7.0f}  {abs(a['tip_uz'] - tip):14.2e}  {built}")
-    later = [a["wall"] for a in api[1:]]
+    later = sorted(a["wall"] for a in api[1:])
+    median = later[len(later) // 2]
     total_cli, total_api = sum(c[0] for c in cli), sum(a["wall"] for a in api)
     print(f"  sweep: CLI {total_cli:.2f} s, API {total_api:.2f} s ({total_cli / total_api:.1f}x); API first point "
           f"{api[0]['wall']:.2f} s (from process start{', cold JIT cache' if args.cold else ''}), later {min(later):.2f}-"
-          f"{max(later):.2f} s: the first is {api[0]['wall'] / min(later):.1f}x a later one")
+          f"{max(later):.2f} s: the first is {api[0]['wall'] / median:.1f}x the median later one")
     row = {"benchmark": "sweep", "backend": args.backend, "cold": args.cold, "forces": forces, "cli": cli, "api": api,
            "cli_total": total_cli, "api_total": total_api}
     write_json(args.json, row)

@@ -35,6 +35,7 @@ bench: setup
 	$(PY) -m verification.bench.static_solve --quick
 	$(PY) -m verification.bench.orderings --quick
 	$(PY) -m verification.bench.exudyn_peer --quick
+	$(PY) -m verification.bench.sweep --quick
 
 verify: setup
 	$(PY) -m verification --out reports

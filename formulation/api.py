@@ -228,11 +228,14 @@ class Simulation:
             else:
                 data = set_key(data, key, val)
         new = parse_scene(data, self.scene.path) if data is not self.scene.raw else self.scene
-        for name, val in constants.items():
-            self._session.set_constant(name, val)
+        if unknown := sorted(set(constants) - set(self._session.constant_names())):
+            raise SceneError(f"extra.{unknown[0]}: no such constant of the extra energy "
+                             f"(it has {self._session.constant_names() or 'none'})")
         level = change_level(self.scene, new)
         self.rebuilt = self._session.update(new, level) if level != "none" else []
         self.scene = new
+        for name, val in constants.items():  # after a rebuild, into the new problem's constants
+            self._session.set_constant(name, val)
         if self.rebuilt:
             self._say(f"set {', '.join(changes)}: rebuilt {'; '.join(self.rebuilt)}")
         return self

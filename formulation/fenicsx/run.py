@@ -97,6 +97,7 @@ class FenicsxSession:
         self.form, self.petsc_options, self.jit_options, self.extra_energy = form, petsc_options, jit_options, extra_energy
         self.scene = scene
         self.counters = SolveCounters()
+        self.constants = {}  # extra-energy constants set by name (kept through a rebuild)
         self.update(scene, "mesh")
 
     # ------------------------------------------------------------------ building
@@ -113,17 +114,23 @@ class FenicsxSession:
             self.problem = PlateProblem(scene, self.comm, form=self.form, jit_options=self.jit_options, mesh=self.mesh,
                                         extra_energy=self.extra_energy)
             self.counters.problem(self.problem)
+            for name, value in self.constants.items():  # the values set so far, not those the energy was written with
+                self.set_constant(name, value)
             built.append(f"spaces, unknowns and forms ({', '.join(self.problem.compiled) or 'none'} compiled)")
         self.scene = scene
         self.counters.setup += time.perf_counter() - t0
         return built
 
+    def constant_names(self):
+        """The names of the extra energy's constants (formulation.fenicsx.extension.EnergyContext.constant)."""
+        return sorted(self.problem.extra.constants) if self.problem.extra is not None else []
+
     def set_constant(self, name, value):
-        """An extra-energy constant (formulation.fenicsx.extension.EnergyContext.constant) by its name."""
-        constants = self.problem.extra.constants if self.problem.extra is not None else {}
-        if name not in constants:
-            raise SceneError(f"extra.{name}: no such constant of the extra energy (it has {sorted(constants) or 'none'})")
-        constants[name].value = float(value)
+        """An extra-energy constant by its name."""
+        if name not in self.constant_names():
+            raise SceneError(f"extra.{name}: no such constant of the extra energy (it has {self.constant_names() or 'none'})")
+        self.problem.extra.constants[name].value = float(value)
+        self.constants[name] = float(value)
 
     # ------------------------------------------------------------------ solving
     def solve(self, progress=True):

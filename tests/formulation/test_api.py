@@ -258,3 +258,18 @@ def test_dynamic_and_modal_solutions_read_their_states(backend):
     assert [m.index for m in short.modes] == [1, 2] and all(m.shape is not None for m in short.modes)
     # open electrodes stiffen the strip (the piezo coupling): each open frequency above the short one
     assert all(o.frequency > s.frequency for o, s in zip(open_modes, short.modes, strict=True))
+
+
+@pytest.mark.skipif(BACKENDS[1].marks and BACKENDS[1].marks[0].args[0], reason="no dolfinx")
+def test_an_extra_constant_set_by_name_survives_a_rebuild():
+    """k set to 0 and then a mesh change: the rebuilt problem keeps k = 0, so the plate deflects as one without the
+    foundation (the same simulation with no extra energy at all, built afresh)."""
+    data = {**PLATE, "loads": {"point": [{"at": [0.4, 0.1], "force": [0.0, 0.0, 0.5]}]}}
+    sim = Simulation(data, progress=False, extra_energy=lambda ctx: 0.5 * ctx.constant("k", 1e9) * ctx.u[2] ** 2 * ctx.dA)
+    with pytest.raises(SceneError, match=r"extra\.c: no such constant .*\['k'\]"):
+        sim.set({"extra.c": 1.0, "mesh.nx": 8})
+    assert sim.scene.mesh.nx == 6  # refused before anything changed
+    sim.set({"extra.k": 0.0, "mesh.nx": 8})
+    sim.set("mesh.ny", 4)
+    free = Simulation(set_key(set_key(data, "mesh.nx", 8), "mesh.ny", 4), progress=False).solve()
+    np.testing.assert_allclose(sim.solve().points["tip"], free.points["tip"], rtol=1e-10)  # measured 1e-15

@@ -12,6 +12,8 @@
 - ``navier_uniform`` (and ``navier_uniform_levy``, the single series) / ``clamped_centre(load="uniform")``:
   the same two plates under uniform pressure, w = alpha q a^4 / D: alpha = 0.00406235 (the book's table:
   0.00406) and 0.00126532 (the book's table: 0.00126, sec. 44; Taylor & Govindjee 2004: 0.00126532).
+- ``navier_winkler``: the simply supported a x b plate on a Winkler foundation (modulus k) under uniform pressure,
+  Navier's series with w_mn = q_mn / (D pi^4 ((m/a)^2 + (n/b)^2)^2 + k) at any point (k = 0: ``navier_uniform``).
 - ``cantilever_uniform_tip``: a cantilever under its own weight, q L^4 / (8 EI).
 - ``cantilever_tip`` / ``simply_supported_midspan``: Euler-Bernoulli beams under a point load,
   P L^3 / (3 EI) and P L^3 / (48 EI) (a nu = 0 strip under a line load is such a beam; the cubic
@@ -95,6 +97,21 @@ def clamped_centre(n_terms=25, slope_terms=20001, load="point"):
     centre = E * np.tanh(al / 2.0) * _sech(al / 2.0) / (4.0 * al)
     simply = navier_uniform() if load == "uniform" else navier_centre()
     return simply + 2.0 * float(np.sum(np.sin(n * math.pi / 2.0) * centre))
+
+
+def navier_winkler(a, b, D, k, q, x, y, terms=401):
+    """Deflection w(x, y) of a simply supported a x b plate on a Winkler foundation (modulus k, N/m^3) under a
+    uniform pressure q: D lap^2 w + k w = q, w = w_xx = 0 on x = 0, a and w = w_yy = 0 on y = 0, b.
+
+    Each term sin(m pi x / a) sin(n pi y / b) meets the edge conditions, and lap^2 of it is
+    pi^4 ((m/a)^2 + (n/b)^2)^2 times it; the load's coefficients are q_mn = 16 q / (pi^2 m n) (m, n odd; 0 for
+    even), so w_mn = q_mn / (D pi^4 ((m/a)^2 + (n/b)^2)^2 + k) (Navier's series with the foundation: Timoshenko &
+    Woinowsky-Krieger, ch. 8, plates on an elastic foundation; k = 0 gives navier_uniform: alpha q a^4 / D at the centre of a square).
+    ``terms``: the odd m, n below it (the centre value converges like 1/terms^5 at k = 0)."""
+    m = np.arange(1, terms, 2, dtype=float)
+    M, N = m[:, None], m[None, :]
+    w_mn = 16.0 * q / (math.pi**2 * M * N) / (D * math.pi**4 * ((M / a) ** 2 + (N / b) ** 2) ** 2 + k)
+    return float(np.sum(w_mn * np.sin(M * math.pi * x / a) * np.sin(N * math.pi * y / b)))
 
 
 def plate_rigidity(youngs_modulus, poisson_ratio, thickness):

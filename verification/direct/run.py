@@ -121,6 +121,10 @@ class DirectSession:
         return built
 
     @staticmethod
+    def constant_names():
+        return []
+
+    @staticmethod
     def set_constant(name, value):
         from formulation.physics.scene import SceneError
 

@@ -166,8 +166,8 @@ def test_mpi_demo_on_two_ranks_equals_serial_and_navier(tmp_path):
 
 
 def test_the_readmes_python_example_runs_as_written(tmp_path, monkeypatch):
-    """The README's Python block, executed as it stands (from the repository root, files into tmp_path): its sweep's
-    last voltage and the direct reference agree on the tip (the cross-check of the two back ends, 1e-8)."""
+    """The README's Python block, executed as it stands (from the repository root, files into tmp_path); back at the
+    scene's own voltage, its simulation and the direct reference agree on the tip (the two back ends' cross-check)."""
     readme = (REPO / "README.md").read_text()
     code = re.search(r"## Python\n\n```python\n(.*?)```", readme, re.S).group(1)
     assert len(code.strip().splitlines()) <= 15
@@ -175,7 +175,8 @@ def test_the_readmes_python_example_runs_as_written(tmp_path, monkeypatch):
     monkeypatch.chdir(REPO)
     env = {}
     exec(compile(code, "README.md", "exec"), env)  # noqa: S102 - the documented example itself
-    uh, ref = env["uh"], env["ref"]
+    sim, uh, ref = env["sim"], env["uh"], env["ref"]
     assert (tmp_path / "starter" / "result.json").exists()
-    assert uh.u is not None and uh.converged
-    np.testing.assert_allclose(uh.displacement_at(0.3, 0.015), ref.displacement_at(0.3, 0.015), rtol=1e-8)  # measured 1e-13
+    assert uh.u is not None and uh.converged and uh.scene.patches[0].top[0].voltage == 200.0
+    sim.set("patches.actuator.top.voltage", env["scene"].patches[0].top[0].voltage)  # back to the scene's, as ref
+    np.testing.assert_allclose(sim.solve().displacement_at(0.3, 0.015), ref.displacement_at(0.3, 0.015), rtol=1e-8)  # measured 1e-13

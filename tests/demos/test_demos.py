@@ -179,4 +179,5 @@ def test_the_readmes_python_example_runs_as_written(tmp_path, monkeypatch):
     assert (tmp_path / "starter" / "result.json").exists()
     assert uh.u is not None and uh.converged and uh.scene.patches[0].top[0].voltage == 200.0
     sim.set("patches.actuator.top.voltage", env["scene"].patches[0].top[0].voltage)  # back to the scene's, as ref
-    np.testing.assert_allclose(sim.solve().displacement_at(0.3, 0.015), ref.displacement_at(0.3, 0.015), rtol=1e-8)  # measured 1e-13
+    tip, ref_tip = sim.solve().displacement_at(0.3, 0.015), ref.displacement_at(0.3, 0.015)
+    assert np.abs(tip - ref_tip).max() <= 1e-8 * np.abs(ref_tip).max()  # measured 1.2e-11 (u_y is round-off, 1e-14)

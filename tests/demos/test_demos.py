@@ -180,4 +180,4 @@ def test_the_readmes_python_example_runs_as_written(tmp_path, monkeypatch):
     assert uh.u is not None and uh.converged and uh.scene.patches[0].top[0].voltage == 200.0
     sim.set("patches.actuator.top.voltage", env["scene"].patches[0].top[0].voltage)  # back to the scene's, as ref
     tip, ref_tip = sim.solve().displacement_at(0.3, 0.015), ref.displacement_at(0.3, 0.015)
-    assert np.abs(tip - ref_tip).max() <= 1e-8 * np.abs(ref_tip).max()  # measured 1.2e-11 (u_y is round-off, 1e-14)
+    assert np.abs(tip - ref_tip).max() <= 1e-10 * np.abs(ref_tip).max()  # measured 1.2e-11 (u_y is round-off, 1e-14)

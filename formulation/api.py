@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from formulation.physics.scene import Scene, SceneError, load_scene, parse_scene
+from formulation.progress import progress_level
 from formulation.results import output_directory, write_outcome
 
 __all__ = ["BACKENDS", "Mode", "SceneError", "Simulation", "Solution", "SolveFailed", "change_level", "read_scene", "set_key"]
@@ -147,7 +148,8 @@ def _problem_key(scene):
                    for p in scene.patches)
     fixes = tuple((f.edge, f.at, f.components) for f in scene.fixes)
     a = scene.analysis
-    return (scene.clamped, scene.pinned, scene.symmetry, fixes, layers, a.curvature, a.quadrature, scene.has_follower)
+    return (scene.encastre, scene.clamped, scene.pinned, scene.symmetry, fixes, layers, a.curvature, a.quadrature,
+            scene.has_follower)
 
 
 def change_level(old, new):
@@ -176,7 +178,7 @@ class Options:
     backend: str = "fenicsx"
     curvature: str | None = None
     petsc_options: dict | None = None
-    progress: bool = True
+    progress: str = "steps"  # formulation.progress.LEVELS
     jit_options: dict | None = None
 
 
@@ -184,7 +186,8 @@ class Simulation:
     """One scene, built once and solved as often as its values change (see the module docstring).
 
     ``Simulation(scene, backend="fenicsx" | "direct", comm=None, curvature=None, petsc_options=None,
-    extra_energy=None, progress=True)``; ``scene`` a Scene, a path or a dict (read_scene).
+    extra_energy=None, progress=True)``; ``scene`` a Scene, a path or a dict (read_scene).  ``progress``:
+    "newton", "steps" (= True), "none" (= False), formulation.progress.
     ``extra_energy(ctx) -> UFL form`` adds a term to the potential (FEniCSx; formulation.fenicsx.extension).
     ``petsc_options`` a dict ({"ksp_type": "gmres"}) or the command line's string.
     """
@@ -197,7 +200,7 @@ class Simulation:
             raise SceneError("petsc_options: only the fenicsx backend uses PETSc options")
         if isinstance(petsc_options, str):
             petsc_options = _parse_petsc(petsc_options)
-        self.options = Options(backend, curvature, petsc_options, progress, jit_options)
+        self.options = Options(backend, curvature, petsc_options, progress_level(progress), jit_options)
         self.scene = read_scene(scene)
         self.rebuilt = ["mesh", "spaces, unknowns and forms"]
         self._session = _session(self.scene, self.options, comm, extra_energy)
@@ -262,7 +265,7 @@ class Simulation:
 
     def _say(self, message):
         log.info(message)
-        if self.options.progress and self.rank == 0:
+        if self.options.progress != "none" and self.rank == 0:
             print(message, file=sys.stderr, flush=True)
 
 
@@ -316,7 +319,7 @@ def _session(scene, options, comm, extra_energy):
         return DirectSession(scene, form=options.curvature)
     FenicsxSession = _fenicsx_session()
     return FenicsxSession(scene, comm=comm, form=options.curvature, petsc_options=options.petsc_options,
-                          jit_options=options.jit_options, extra_energy=extra_energy)
+                          jit_options=options.jit_options, extra_energy=extra_energy, progress=options.progress)
 
 
 # --------------------------------------------------------------------------- solution

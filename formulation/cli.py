@@ -1,7 +1,7 @@
 """``ancf-plate``: run and check scene files.
 
-    ancf-plate run SCENE.toml [--backend fenicsx|direct] [--out DIR] [--curvature FORM] [--quiet] [--petsc-options OPTS]
-                              [--max-memory GB]
+    ancf-plate run SCENE.toml [--backend fenicsx|direct] [--out DIR] [--curvature FORM] [--progress newton|steps|none]
+                              [--quiet] [--petsc-options OPTS] [--max-memory GB]
     ancf-plate check SCENE.toml [--max-memory GB]
     ancf-plate mesh SCENE.toml -o mesh.msh   (also mesh.vtu with patch tags and mesh.png)
     ancf-plate show RESULT_DIR [-o FILE.png|.gif|.mp4] [--field NAME] [--scale S] [--step K]
@@ -13,13 +13,17 @@ Exit status: 0 success, 1 a solve that did not converge (last converged step sav
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
 from pathlib import Path
 
 from formulation import __version__
+from formulation.first_mode import first_mode
+from formulation.physics.plausibility import MAX_THICKNESS_RATIO, plausibility_warnings, slenderness
 from formulation.physics.scene import FIX_COMPONENTS, SceneError, load_scene
+from formulation.progress import LEVELS
 from formulation.results import OUTPUT_FILES, out_path_problem
 from meshes import element_patches, mesh_for_scene
 from meshes.estimate import check_memory, memory_estimate, memory_limit
@@ -56,6 +60,7 @@ def _describe(scene, limit):
         rho = f", density = {m.density:g} kg/m^3" if m.density is not None else ", no density"
         lines.append(f"  material {name}: E = {m.youngs_modulus:g} Pa, nu = {m.poisson_ratio:g}{rho}{piezo}")
     lines.append(f"  base layer: {scene.base.material}, {scene.base.thickness:g} m")
+    lines.append(_slenderness_line(scene))
     n_plain = sum(1 for c in cover if not c)
     lines.append(f"  elements: {n_plain} plain single-layer, {len(cover) - n_plain} laminated")
     for c in sorted(set(cover)):
@@ -71,7 +76,8 @@ def _describe(scene, limit):
     lines.append("  solve contains:")
     lines.append(f"    mechanical unknowns: 9 per node ({9 * mesh.num_nodes} coordinates before supports)")
     if scene.has_piezo:
-        lines.append(f"    actuator layers on {n_act} element(s), voltages prescribed, ramped with the load factor")
+        how = "each times its history" if scene.analysis.kind == "dynamic" else "ramped with the load factor"
+        lines.append(f"    actuator layers on {n_act} element(s), voltages prescribed, {how}")
     if scene.has_sensors:
         n_phi = 0
         for p in scene.patches:
@@ -84,17 +90,69 @@ def _describe(scene, limit):
     if not scene.has_piezo:
         lines.append("    piezo terms: none (no piezo layers)")
     lines.append(f"    mass matrix: {'yes' if scene.analysis.kind in ('dynamic', 'modal') else 'none (' + scene.analysis.kind + ')'}")
-    a = scene.analysis
-    steps = f"{a.load_steps} load steps" if a.load_stepping == "fixed" else f"load steps from 1/{a.load_steps}, growing (adaptive)"
-    lines.append(f"  analysis: {a.kind}, {a.curvature} curvature, {steps}, "
-                 f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}")
-    if a.kind in ("modal", "buckling"):
-        lines.append(f"  eigenvalues: {a.modes} modes about the {a.about} state, {a.electrodes} sensor electrodes")
-    lines.append(f"  supports: clamped {list(scene.clamped)}, pinned {list(scene.pinned)}, symmetry planes {list(scene.symmetry)}")
+    lines += _analysis_lines(scene, mesh.num_elements)
+    for kind, where, names in scene.support_list():  # every support, with the nodal coordinates it fixes by name
+        lines.append(f"  support {kind} on {where}: fixes {', '.join(names)}{' at each node' * where.startswith('edge')}")
+    if not scene.supported:
+        lines.append("  supports: none (a free plate: six rigid-body modes; dynamics from rest, modes about the reference)")
     lines += _support_and_load_lines(scene)
     for p in scene.outputs:
         lines.append(f"  output point {p.name} at {p.at}")
     return lines
+
+
+def _slenderness_line(scene):
+    span, key, h = slenderness(scene)
+    return (f"  slenderness: span / thickness = {span / h:.4g} (span {span:g} m, the longer side; thickest stack "
+            f"{h:g} m, {key}; thin-plate theory wants at least {1 / MAX_THICKNESS_RATIO:g})")
+
+
+def _analysis_lines(scene, elements):
+    """The analysis settings: load steps (statics, and a static initial or linearisation state), the time stepping
+    and every history (dynamics), the eigenproblem."""
+    a = scene.analysis
+    steps = f"{a.load_steps} load steps" if a.load_stepping == "fixed" else f"load steps from 1/{a.load_steps}, growing (adaptive)"
+    head = f"  analysis: {a.kind}, {a.curvature} curvature, "
+    if a.kind == "dynamic":
+        head += f"initial state: {a.initial}" + (f" (solved in {steps})" if a.initial == "static" else "") + ", "
+    elif a.kind == "static" or a.about == "static":
+        head += f"{steps}" + (" to the static state" if a.kind != "static" else "") + ", "
+    lines = [head + f"{a.quadrature} x {a.quadrature} Gauss points, field convention {a.field_convention}"]
+    if a.kind in ("modal", "buckling"):
+        lines.append(f"  eigenvalues: {a.modes} modes about the {a.about} state, {a.electrodes} sensor electrodes")
+    if a.kind == "dynamic":
+        lines += _dynamic_lines(scene) + _first_mode_lines(scene, elements)
+    return lines
+
+
+def _dynamic_lines(scene):
+    """Time stepping, damping and every history of a dynamic scene."""
+    a = scene.analysis
+    scheme = f"generalized-alpha, rho_inf = {a.rho_inf:g}" if a.integrator == "generalized-alpha" else "energy (midpoint, discrete gradient)"
+    n = math.ceil(a.end_time / a.time_step - 1e-9)
+    every = f"every {a.output_interval:g} s" if a.output_interval else "every step"
+    step = (f"adaptive from {a.time_step:g} s (error tolerance {a.error_tolerance:g})" if a.adaptive
+            else f"time step {a.time_step:g} s")
+    lines = [f"  time integration: {scheme}; {step}, end time {a.end_time:g} s = {n} steps; recorded {every}"]
+    if a.rayleigh_alpha or a.rayleigh_beta:
+        lines.append(f"  damping: C = {a.rayleigh_alpha:g} 1/s M + {a.rayleigh_beta:g} s K")
+    for name, h in sorted(scene.histories.items()):
+        lines.append(f"  history {name}: {h.describe()}")
+    return lines
+
+
+def _first_mode_lines(scene, elements):
+    """The time steps per period of the first mode, from the cheap estimate of formulation.first_mode."""
+    est = first_mode(scene, elements)
+    if isinstance(est, str):
+        return [f"  first mode: not estimated ({est})"]
+    a = scene.analysis
+    steps = est.period / a.time_step
+    coarse = "; under 20 steps per period its period and amplitude are not resolved" if steps < 20 else ""
+    return [f"  first mode (estimate): f1 = {est.frequency:.5g} Hz, period {est.period:.4g} s = {steps:.4g} "
+            f"{'initial ' if a.adaptive else ''}time steps per period{coarse}",
+            "    basis: the direct back end's (verification.direct) lowest eigenpair of K x = omega^2 M x about the "
+            f"unloaded reference state (no prestress, small amplitude), open electrodes, on {est.mesh}"]
 
 
 def _history_note(name):
@@ -104,11 +162,10 @@ def _history_note(name):
 def _support_and_load_lines(scene):
     """One line per [[boundary.fix]] and per load of the solve."""
     lines = []
-    for fx in scene.fixes:
-        where = f"edge {fx.edge} (with the derivative along it)" if fx.edge else f"node at {list(fx.at)}"
-        comps = [FIX_COMPONENTS[c] for c in fx.components]
-        disp = f", prescribed {list(fx.displacement)} m ramped with the load factor" if fx.prescribed() else ""
-        lines.append(f"  support fix {comps} on {where}{disp}")
+    for k, fx in enumerate(scene.fixes):
+        if fx.prescribed():
+            comps = [FIX_COMPONENTS[c] for c in fx.components]
+            lines.append(f"  boundary.fix[{k}] {comps}: prescribed {list(fx.displacement)} m ramped with the load factor")
     for ld in scene.point_loads:
         lines.append(f"  point load {list(ld.force)} N at {list(ld.at)}{_history_note(ld.history)}")
     for ld in scene.pressure_loads:
@@ -132,7 +189,10 @@ def _parser():
     run.add_argument("--out", default=None, help="directory for result.json and the field files")
     run.add_argument("--curvature", choices=("exact", "simplified", "linear"), default=None,
                      help="override [analysis] curvature")
-    run.add_argument("--quiet", action="store_true", help="no per-step progress")
+    run.add_argument("--progress", choices=LEVELS, default="steps",
+                     help="newton: every Newton iteration; steps (default): a line per load or time step with percent and "
+                          "ETA (one updating line on a terminal); none: silent")
+    run.add_argument("--quiet", action="store_true", help="the same as --progress none")
     run.add_argument("--petsc-options", default=None, help="fenicsx backend: PETSc options, e.g. '-ksp_type gmres'")
     chk = sub.add_parser("check", help="validate a scene and describe the solve")
     chk.add_argument("scene")
@@ -148,7 +208,8 @@ def _parser():
                      help="FILE.png, or FILE.gif / FILE.mp4 animating a dynamic run (default: a window, or RESULT/show.png)")
     shw.add_argument("--field", default="displacement",
                      help="displacement (magnitude), ux, uy, uz, sensor_voltage, membrane_strain[_xx|_yy|_xy], curvature[_..], ...")
-    shw.add_argument("--scale", default="1", help="displacement scale factor (default 1: the true deformed shape)")
+    shw.add_argument("--scale", default="auto", help="displacement scale factor, or auto (default: a mode's largest "
+                     "displacement at 10 %% of the plate, a state's likewise when smaller than that, else its true size)")
     shw.add_argument("--step", default=None, help="recorded time of a dynamic run, 0..N-1 or -1 (default: the last)")
     ver = sub.add_parser("verify", help="run the verification checks and studies, write a report")
     ver.add_argument("--quick", action="store_true", help="the CI subset")
@@ -187,17 +248,25 @@ def _solve(args, scene):
     """(solution, ok) through the Python API (formulation.api), the one way into the back ends."""
     from formulation.api import Simulation
 
-    sim = Simulation(scene, args.backend, petsc_options=args.petsc_options, progress=not args.quiet)
+    sim = Simulation(scene, args.backend, petsc_options=args.petsc_options, progress="none" if args.quiet else args.progress)
     solution = sim.solve(raise_on_failure=False)
     if args.out is not None:
         solution.write(args.out)
     return solution, solution.converged
 
 
+def _warn(scene):
+    """The scene's plausibility warnings (formulation.physics.plausibility) on stderr, rank 0 only."""
+    if mpi_size_and_rank()[1] == 0:
+        for line in plausibility_warnings(scene):
+            print(f"warning: {line}", file=sys.stderr, flush=True)
+
+
 def _run(args):
     overrides = {"analysis": {"curvature": args.curvature}} if args.curvature else None
     scene = load_scene(args.scene, overrides)
     _checked_run_inputs(args, scene)
+    _warn(scene)
     solution, ok = _solve(args, scene)
     if mpi_size_and_rank()[1]:  # under mpirun only rank 0 reports
         return 0 if ok else 1
@@ -221,10 +290,12 @@ def _number(option, text, kind):
 def _show(args):
     from formulation.show import show  # pyvista: only for pictures
 
-    shown = show(args.result, out=args.output, field=args.field, scale=_number("--scale", args.scale, float),
+    scale = None if args.scale == "auto" else _number("--scale", args.scale, float)
+    shown = show(args.result, out=args.output, field=args.field, scale=scale,
                  step=None if args.step is None else _number("--step", args.step, int))
     if shown.out is not None:
-        print(f"wrote {shown.out} ({args.field} from {shown.clim[0]:.6g} to {shown.clim[1]:.6g}, {len(shown.frames)} frame(s))")
+        print(f"wrote {shown.out} ({args.field} from {shown.clim[0]:.6g} to {shown.clim[1]:.6g}, {len(shown.captions)} frame(s), "
+              f"displacement drawn x {shown.scale:.3g})")
     return 0
 
 
@@ -245,7 +316,9 @@ def main(argv=None):
             return _show(args)
         scene = load_scene(args.scene)
         if args.command == "check":
-            print("\n".join(_describe(scene, memory_limit(args.max_memory))))
+            lines = _describe(scene, memory_limit(args.max_memory))
+            _warn(scene)
+            print("\n".join(lines))
             return 0
         check_memory(scene, "direct", memory_limit())
         try:

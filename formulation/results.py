@@ -28,7 +28,7 @@ from formulation.physics.scene import SceneError
 #: .h5 are the field files of earlier versions, removed like the others
 TRASH = ".old-"  # a previous run's output directory moved into the staging directory to be removed
 OUTPUT_FILES = ("result.json", "plate.vtu", "plate.pvd", "plate", "plate.bp", "modes.pvd", "modes", "history.csv",
-                "plate.xdmf", "plate.h5", "modes.xdmf")
+                "steps.csv", "plate.xdmf", "plate.h5", "modes.xdmf")
 STAGING_PREFIX = ".ancf-staging-"
 
 
@@ -156,12 +156,15 @@ class Outcome:
 
 
 def write_outcome(outcome, od, comm=None):
-    """An Outcome's files into an OutputDirectory and committed (collective): fields, history.csv, result.json."""
+    """An Outcome's files into an OutputDirectory and committed (collective): fields, history.csv (dynamics) or
+    steps.csv (the converged load steps of statics), result.json."""
     if outcome.fields is not None:
         outcome.fields(od.staging)
     if comm is None or comm.rank == 0:
         if outcome.csv is not None:
             write_csv(od.path("history.csv"), *outcome.csv)
+        elif "history" not in outcome.result and outcome.result["steps"]:
+            write_csv(od.path("steps.csv"), *steps_table(outcome.result))
         write_json(od.path("result.json"), outcome.result)
     od.commit()
 
@@ -356,6 +359,18 @@ def history_table(result):
     return cols, rows
 
 
+def steps_table(result):
+    """Column names and rows of the converged load steps (steps.csv): step, load factor, Newton iterations and each
+    output point's displacement (m)."""
+    steps = result["steps"]
+    cols = ["step", "load_factor", "newton_iterations"]
+    for p in steps[0]["points"] if steps else []:
+        cols += [f"{p['name']}_ux", f"{p['name']}_uy", f"{p['name']}_uz"]
+    rows = [[k + 1, s["load_factor"], s["newton_iterations"], *(d for p in s["points"] for d in p["displacement"])]
+            for k, s in enumerate(steps)]
+    return cols, rows
+
+
 def summary_lines(result):
     """A short human summary of a result dict."""
     lines = [f"{result['scene']['title']}  [{result['backend']}, {result['curvature']} curvature]"]
@@ -366,7 +381,9 @@ def summary_lines(result):
             when = f"t = {last['t']:.6g} s" if "t" in last else f"load factor {last['load_factor']:.4g}"
             lines.append(f"  {p['name']:>10s} at ({p['at'][0]:g}, {p['at'][1]:g}): "
                          f"u = [{ux:+.6e}, {uy:+.6e}, {uz:+.6e}] m  ({when})")
-    for layer, sv in result["sensor_voltages"].items():
+    if not last and result["sensor_voltages"]:  # a solve that stopped before its first step: no state to report
+        lines.append(f"  sensor voltages: none (no converged state; {len(result['sensor_voltages'])} sensor layer(s))")
+    for layer, sv in (result["sensor_voltages"] if last else {}).items():
         v = np.asarray(sv["voltages"])
         lines.append(f"  sensor {layer} ({sv['electrode']} electrode, {len(v)} voltage(s)): "
                      f"min {v.min():+.6g} V, max {v.max():+.6g} V")

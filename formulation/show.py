@@ -7,9 +7,17 @@ one, else ``modes.pvd``: ``--step`` picks a mode), moves every point by ``scale`
     sensor_voltage (V), laminated, has_sensor, element, cover       cell data
     membrane_strain, curvature (magnitude), and their components NAME_xx, NAME_yy, NAME_xy, where written
 
-The regions of equal patch cover (the ``cover`` field) are outlined in black, the plate's edge in grey.
-Output: ``-o FILE.png`` a picture, ``-o FILE.gif`` / ``.mp4`` every recorded time of a dynamic run (mp4
-needs imageio-ffmpeg); without ``-o`` an interactive window where there is a display (DISPLAY or
+The regions of equal patch cover (the ``cover`` field) are outlined in black, the plate's edge in grey, the
+undeformed plate's edge faintly; an axis triad sits in a corner, the colour bar at the right, clear of the plate.
+The scene's supports, loads and output points (from result.json's scene tables: formulation.marks) are marked in
+their colours, with a legend where it covers neither the plate nor a mark (a result without the tables: no marks).
+Where a field is undefined (``sensor_voltage`` off the sensor layers) it is NaN and drawn uncoloured (grey).
+The displacement is drawn ``scale`` times; by default (``scale=None``, ``--scale auto``) a mode shape's largest
+displacement is drawn as AUTO_FRACTION of the plate's size, a state's likewise when its own is smaller (else
+its true size); the caption says the factor, and a mode's caption its number and frequency or load factor.
+Output: ``-o FILE.png`` a picture, ``-o FILE.gif`` / ``.mp4`` every recorded time of a dynamic run, or one
+mode (``--step``, default the first) swinging through a period (mp4 needs imageio-ffmpeg), with a frame count
+and ETA on stderr; without ``-o`` an interactive window where there is a display (DISPLAY or
 WAYLAND_DISPLAY), else the picture ``RESULT_DIR/show.png`` rendered off-screen.  Every problem with
 the inputs is a SceneError (one line, exit 2) before anything is drawn.
 """
@@ -25,12 +33,32 @@ from pathlib import Path
 import numpy as np
 
 from formulation.fields import read_frames
-from formulation.physics.scene import SceneError
+from formulation.marks import MARK_COLORS, MARK_LABELS, SPHERE, marks, scene_of
+from formulation.physics.scene import SUPPORT_KINDS, SceneError
+from formulation.progress import Progress
 
 COMPONENTS = {"displacement": ("ux", "uy", "uz"), "membrane_strain": ("xx", "yy", "xy"), "curvature": ("xx", "yy", "xy")}
 UNITS = {"displacement": "m", "ux": "m", "uy": "m", "uz": "m", "sensor_voltage": "V", "curvature": "1/m"}
 ANIMATIONS = (".gif", ".mp4")
 WINDOW = (1024, 768)
+#: the automatic scale draws the largest displacement as this fraction of the plate's size (its longer side)
+AUTO_FRACTION = 0.1
+#: a field's values are NaN (drawn in NAN_COLOR) where its mask field is 0
+UNDEFINED = {"sensor_voltage": "has_sensor"}
+NAN_COLOR = "lightgrey"
+#: the colour bar's place (normalized window coordinates); the camera keeps the plate left of BAR_LEFT
+BAR = {"vertical": True, "position_x": 0.87, "position_y": 0.15, "width": 0.05, "height": 0.7}
+BAR_LEFT = 0.84
+#: frames of a mode's swing through one period (an animation of a mode)
+MODE_FRAMES = 24
+#: line widths (px) of a supported edge and of the other marks' lines; a symmetry plane's dashes (segments on, off)
+SUPPORT_WIDTH, MARK_WIDTH, DASH = 7, 3, 3
+#: the marks' lines are drawn this much (VTK's polygon offset units) in front of the plate they lie on
+LINE_OFFSET = 4.0
+#: the legend (normalized window coordinates): its width, its height per entry, the lowest bottom of its places
+#: (above the triad), its margin to what it must not cover; its highest top is CAPTION_PX pixels under the window's
+#: top (the caption's two lines at font size 11: 45 px measured)
+LEGEND_WIDTH, LEGEND_ROW, LEGEND_BOTTOM, LEGEND_MARGIN, CAPTION_PX = 0.15, 0.035, 0.21, 0.01, 50
 
 
 @dataclass
@@ -42,6 +70,10 @@ class Shown:
     field: str
     clim: tuple
     out: Path | None
+    scale: float = 1.0
+    captions: tuple = ()
+    marked: tuple = ()  # the kinds of marks drawn (formulation.marks.MARK_COLORS keys), the legend's entries
+    legend: tuple | None = None  # (x, y, width, height) of the legend, normalized window coordinates
 
 
 def field_files(result_dir):
@@ -78,9 +110,28 @@ def field_values(fields, name):
     raise KeyError(name)
 
 
+def shown_values(fields, name):
+    """:func:`field_values` with NaN where the field is undefined (UNDEFINED: its mask field is 0)."""
+    values = field_values(fields, name)
+    mask = fields.get(UNDEFINED.get(name, ""))
+    return values if mask is None else np.where(np.asarray(mask) > 0, values, np.nan)
+
+
+def auto_scale(frames, is_mode):
+    """The drawing scale: the largest displacement magnitude of ``frames`` at AUTO_FRACTION of the plate's longer
+    side; a state keeps its true size (1) when that is larger."""
+    points = frames[0][2][0]
+    size = float(np.ptp(points[:, :2], axis=0).max())
+    largest = max(float(np.linalg.norm(f[2][2]["displacement"], axis=1).max()) for f in frames)
+    if not largest > 0:
+        return 1.0
+    scale = AUTO_FRACTION * size / largest
+    return scale if is_mode else max(1.0, scale)
+
+
 def _check(frames, path, field, scale, step, out):
     """Refuse bad arguments (SceneError); returns the frame indices to draw."""
-    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale >= 0):
+    if scale is not None and not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale >= 0):
         raise SceneError(f"--scale: must be a finite number >= 0, got {scale}")
     fields = frames[0][2][2]
     if field not in available(fields):
@@ -90,16 +141,17 @@ def _check(frames, path, field, scale, step, out):
         raise SceneError(f"-o: {out}: the picture is .png, an animation .gif or .mp4")
     if out is not None and not Path(out).absolute().parent.is_dir():
         raise SceneError(f"-o: {out}: {Path(out).absolute().parent} is not a directory")
-    if suffix in ANIMATIONS:
+    if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise SceneError(f"-o: {out}: mp4 needs imageio-ffmpeg (pip install imageio-ffmpeg), or write a .gif")
+    is_mode = path.name == "modes.pvd"
+    if suffix in ANIMATIONS and not is_mode:
         if step is not None:
             raise SceneError("--step: an animation (-o .gif/.mp4) shows every recorded time; leave --step out")
         if len(frames) < 2:
             raise SceneError(f"-o: {out}: an animation needs a dynamic result (plate.pvd), {path.name} holds one state")
-        if suffix == ".mp4" and importlib.util.find_spec("imageio_ffmpeg") is None:
-            raise SceneError(f"-o: {out}: mp4 needs imageio-ffmpeg (pip install imageio-ffmpeg), or write a .gif")
         return list(range(len(frames)))
     n = len(frames)
-    k = n - 1 if step is None else step
+    k = (0 if is_mode else n - 1) if step is None else step
     if not -n <= k < n:
         raise SceneError(f"--step: {step} is out of range: {path.name} holds {n} state(s), steps 0..{n - 1} (or -1 the last)")
     return [k % n]
@@ -144,22 +196,37 @@ def _outlines(pv, mesh, cover):
     return lines, edge
 
 
-def _caption(field, label, t, many):
-    unit = UNITS.get(field) or UNITS.get(field.split("_")[0], "")
-    when = label if label else (f"t = {t:.6g} s" if many else "")
-    return f"{field}" + (f" [{unit}]" if unit else "") + (f"   {when}" if when else "")
+def _when(frame, many, is_mode):
+    """A frame's caption: its mode and frequency or load factor, its label, or its time."""
+    t, label, (_, _, _, fdata) = frame
+    if is_mode:
+        k = int(np.ravel(fdata.get("mode", t))[0])
+        if "frequency" in fdata:
+            return f"mode {k}, f = {float(np.ravel(fdata['frequency'])[0]):.5g} Hz"
+        if "load_factor" in fdata:
+            return f"mode {k}, load factor {float(np.ravel(fdata['load_factor'])[0]):.5g}"
+        return f"mode {k}"
+    return label if label else (f"t = {t:.6g} s" if many else "")
+
+
+def caption(field, frame, many, is_mode, scale, auto):
+    """The caption of a frame: field [unit] (none on a normalised mode shape), when or which mode, and the scale."""
+    unit = "" if is_mode else UNITS.get(field) or UNITS.get(field.split("_")[0], "")
+    when = _when(frame, many, is_mode)
+    head = f"{field}" + (f" [{unit}]" if unit else "") + (f"   {when}" if when else "")
+    how = f" (auto: largest displacement {AUTO_FRACTION:.0%} of the plate)" if auto and scale != 1.0 else ""
+    return f"{head}\n{'shape' if is_mode else 'displacement'} drawn x {scale:.3g}{how}"
 
 
 def add_plate(pv, plotter, points, cells, values, cover=None, view="iso", bar=True, **style):
-    """Add a plate surface (points (P, 3) as drawn, quadrilaterals (C, 4)) coloured by ``values`` (P or C), the
-    regions of equal ``cover`` (C,) outlined, its edge in grey; ``style``: pyvista add_mesh options (clim, cmap, ...).
-    Returns the surface."""
+    """Add a plate surface (points (P, 3) as drawn, quadrilaterals (C, 4)) coloured by ``values`` (P or C; NaN drawn
+    uncoloured), the regions of equal ``cover`` (C,) outlined, its edge in grey, the colour bar (BAR) at the right;
+    ``style``: pyvista add_mesh options (clim, cmap, ...).  Returns the surface."""
     mesh = _surface(pv, points, cells)
     values = np.asarray(values)
     (mesh.point_data if len(values) == mesh.n_points and len(values) != mesh.n_cells else mesh.cell_data)["values"] = values
-    style = {"cmap": "viridis", "lighting": view != "top", **style}  # top: a map, the colours are the colour map's
-    plotter.add_mesh(mesh, scalars="values", show_scalar_bar=bar,
-                     scalar_bar_args={"title": "", "position_x": 0.25, "position_y": 0.03, "width": 0.5}, **style)
+    style = {"cmap": "viridis", "lighting": view != "top", "nan_color": NAN_COLOR, **style}  # top: a map, the colours are the map's
+    plotter.add_mesh(mesh, scalars="values", show_scalar_bar=bar, scalar_bar_args={"title": "", **BAR}, **style)
     lines, edge = _outlines(pv, mesh, np.zeros(mesh.n_cells, dtype=int) if cover is None else np.asarray(cover, dtype=int))
     for ln in lines:
         plotter.add_mesh(ln, color="black", line_width=3, lighting=False)
@@ -167,22 +234,92 @@ def add_plate(pv, plotter, points, cells, values, cover=None, view="iso", bar=Tr
     return mesh
 
 
-def _draw(pv, plotter, frame, field, scale, clim, view, annotate, many):
-    """Add one frame's deformed, coloured plate and its outlines to the plotter (cleared first)."""
-    t, label, (points, cells, fields, _) = frame
+def _draw(pv, plotter, frame, view, annotate, how):
+    """Add one frame's deformed, coloured plate, its outlines, the undeformed edge, the triad and the marks of the
+    scene's supports and loads (cleared first); ``how``: field, scale, clim, caption text, scene (or None).
+    Returns (the surface, the marks drawn)."""
+    _, _, (points, cells, fields, _) = frame
     plotter.clear()
-    mesh = add_plate(pv, plotter, points + scale * np.asarray(fields["displacement"]), cells, field_values(fields, field),
-                     fields.get("cover"), view, bar=annotate, clim=clim)
-    if annotate:
-        plotter.add_text(_caption(field, label, t, many), font_size=11)
-    return mesh
+    mesh = add_plate(pv, plotter, points + how["scale"] * np.asarray(fields["displacement"]), cells,
+                     shown_values(fields, how["field"]), fields.get("cover"), view, bar=annotate, clim=how["clim"])
+    if not annotate:
+        return mesh, []
+    reference = _surface(pv, points, cells).extract_feature_edges(boundary_edges=True, feature_edges=False,
+                                                                  manifold_edges=False, non_manifold_edges=False)
+    plotter.add_mesh(reference, color="grey", line_width=1, opacity=0.4, lighting=False)  # the undeformed plate
+    plotter.add_text(how["caption"], font_size=11)
+    plotter.add_axes(interactive=False, line_width=3, viewport=(0.0, 0.0, 0.16, 0.2))
+    drawn = marks(how["scene"], points, cells, fields["displacement"], how["scale"])
+    add_marks(pv, plotter, drawn, float(np.ptp(np.asarray(points)[:, :2], axis=0).max()))
+    return mesh, drawn
+
+
+def _polylines(pv, lines, dashed):
+    """One PolyData of the polylines (n, 3); dashed: DASH segments drawn, DASH left out, and so on."""
+    conn, start = [], 0
+    for ln in lines:
+        conn += [(2, start + k, start + k + 1) for k in range(len(ln) - 1) if not dashed or (k // DASH) % 2 == 0]
+        start += len(ln)
+    return pv.PolyData(np.concatenate(lines), lines=np.array(conn, dtype=np.int64).ravel())
+
+
+def add_marks(pv, plotter, drawn, size):
+    """Add the marks (formulation.marks.Mark) in MARK_COLORS, unlit: supported edges SUPPORT_WIDTH wide, arrows,
+    spheres of SPHERE times the plate's size ``size``."""
+    for m in drawn:
+        style = {"color": MARK_COLORS[m.kind], "lighting": False}
+        if m.lines:
+            width = SUPPORT_WIDTH if m.kind in SUPPORT_KINDS or m.kind == "fix" else MARK_WIDTH
+            actor = plotter.add_mesh(_polylines(pv, m.lines, m.dashed), line_width=width, **style)
+            actor.mapper.SetRelativeCoincidentTopologyLineOffsetParameters(-LINE_OFFSET, -LINE_OFFSET)  # over the plate
+        if m.arrows:
+            plotter.add_mesh(pv.merge([pv.Arrow(start=t, direction=v, scale=float(np.linalg.norm(v))) for t, v in m.arrows]), **style)
+        if m.spheres:
+            plotter.add_mesh(pv.merge([pv.Sphere(radius=SPHERE * size, center=c) for c in m.spheres]), **style)
+
+
+def projected(plotter, xyz):
+    """Normalized window coordinates (n, 2) of the points xyz (n, 3) in the plotter's current camera."""
+    w, h = plotter.window_size
+    m = plotter.camera.GetCompositeProjectionTransformMatrix(w / h, -1, 1)
+    matrix = np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
+    p = np.column_stack([xyz, np.ones(len(xyz))]) @ matrix.T
+    return (p[:, :2] / p[:, 3:] + 1.0) / 2.0
+
+
+def legend_places(rows, window_height):
+    """The legend's places (x, y of its lower left corner) in order of preference: the left column from under
+    the caption down to above the triad, the column left of the colour bar, the bottom row."""
+    w, h, top = LEGEND_WIDTH, LEGEND_ROW * rows, 1.0 - CAPTION_PX / window_height
+    heights = np.arange(top - h, LEGEND_BOTTOM - 1e-9, -0.05) if top - h >= LEGEND_BOTTOM else [LEGEND_BOTTOM]
+    bottom = np.arange(0.2, BAR_LEFT - LEGEND_MARGIN - w, 0.1)
+    return ([(0.01, y) for y in heights] + [(BAR_LEFT - LEGEND_MARGIN - w, y) for y in heights]
+            + [(x, 0.02) for x in bottom])
+
+
+def legend_box(plotter, xyz, rows):
+    """(x, y, width, height) of the legend: the first of :func:`legend_places` that covers none of the points xyz
+    (the drawn plate and marks; else the one covering the fewest)."""
+    uv, w, h, e = projected(plotter, xyz), LEGEND_WIDTH, LEGEND_ROW * rows, LEGEND_MARGIN
+    places = legend_places(rows, plotter.window_size[1])
+    covered = [np.count_nonzero((uv[:, 0] > x - e) & (uv[:, 0] < x + w + e) & (uv[:, 1] > y - e) & (uv[:, 1] < y + h + e))
+               for x, y in places]
+    x, y = places[int(np.argmin(covered))]
+    return (float(x), float(y), w, h)
+
+
+def add_legend(plotter, kinds, box):
+    """The legend of the marks' kinds (MARK_LABELS in MARK_COLORS) at ``box`` (normalized x, y, width, height)."""
+    legend = plotter.add_legend([[MARK_LABELS[k], MARK_COLORS[k]] for k in kinds], loc=None, face="rectangle")
+    legend.SetPosition(box[0], box[1])
+    legend.SetPosition2(box[2], box[3])
 
 
 def fit_camera(plotter, bounds, view, fill=0.9):
     """Isometric view fitted to the plate, or a top view in parallel projection whose plate fills ``fill``."""
     if view != "top":
         plotter.view_isometric()
-        plotter.reset_camera()
+        plotter.reset_camera(bounds=bounds)
         return
     plotter.view_xy()
     plotter.enable_parallel_projection()
@@ -194,9 +331,11 @@ def fit_camera(plotter, bounds, view, fill=0.9):
     plotter.camera.parallel_scale = max(ly, lx * h / w) / (2 * fill)
 
 
-def show(result_dir, out=None, field="displacement", scale=1.0, step=None, view="iso", annotate=True, window=WINDOW):
-    """Draw the result (see the module docstring); returns a :class:`Shown`.  ``view`` "iso" (the command) or
-    "top" (a flat map in parallel projection, the plate filling 90 % of the window's narrower fit)."""
+def show(result_dir, out=None, field="displacement", scale=None, step=None, view="iso", annotate=True, window=WINDOW,
+         progress=True):
+    """Draw the result (see the module docstring); returns a :class:`Shown`.  ``scale`` None: automatic.  ``view``
+    "iso" (the command) or "top" (a flat map in parallel projection, the plate filling 90 % of the window's narrower
+    fit).  ``progress``: an animation's frame count and ETA on stderr (formulation.progress levels)."""
     path = field_files(result_dir)
     try:
         frames = read_frames(path)
@@ -206,30 +345,80 @@ def show(result_dir, out=None, field="displacement", scale=1.0, step=None, view=
         raise SceneError(f"show: {path} holds no state")
     chosen = _check(frames, path, field, scale, step, out)
     interactive = out is None and has_display()
-
-    values = np.concatenate([field_values(frames[k][2][2], field) for k in chosen])
-    clim = (float(values.min()), float(values.max()))
     target = None if interactive else Path(out if out is not None else Path(result_dir) / "show.png")
+    is_mode = path.name == "modes.pvd"
+    drawn = [frames[k] for k in chosen]
+    if is_mode and target is not None and target.suffix.lower() in ANIMATIONS:
+        drawn = mode_swing(drawn[0])
+    auto = scale is None
+    scale = auto_scale(drawn, is_mode) if auto else float(scale)
+    values = np.concatenate([shown_values(f[2][2], field) for f in drawn])
+    clim = (float(np.nanmin(values)), float(np.nanmax(values))) if np.isfinite(values).any() else (0.0, 1.0)
+    many = len(frames) > 1 or frames[0][1] is not None or frames[0][0] != 0.0
+    captions = [caption(field, f, many, is_mode, scale, auto) for f in drawn]
     pv, plotter = plotter_for(window, interactive)
     try:
-        _render(pv, plotter, [frames[k] for k in chosen], field, scale, clim, view, annotate, target)
+        how = {"field": field, "scale": scale, "clim": clim, "captions": captions, "scene": scene_of(path.parent)}
+        kinds, box = _render(pv, plotter, drawn, how, view, annotate, target, Progress(progress))
     finally:
         plotter.close()
-    return Shown(path, chosen, field, clim, target)
+    return Shown(path, chosen, field, clim, target, scale, tuple(captions), kinds, box)
 
 
-def _render(pv, plotter, frames, field, scale, clim, view, annotate, target):
-    many = len(frames) > 1 or frames[0][1] is not None or frames[0][0] != 0.0
+def mode_swing(frame, n=MODE_FRAMES):
+    """One mode through a period: n frames with the shape (displacement and every other field) times sin(2 pi j / n),
+    j = 0 .. n - 1 (a mode's sign is arbitrary: the swing shows both)."""
+    t, label, (points, cells, fields, fdata) = frame
+    constant = {"element", "laminated", "has_sensor", "cover"}
+    out = []
+    for j in range(n):
+        a = math.sin(2 * math.pi * j / n)
+        out.append((t, label, (points, cells, {k: (v if k in constant else a * np.asarray(v)) for k, v in fields.items()}, fdata)))
+    return out
+
+
+def clear_of_bar(plotter, view):
+    """Shift an isometric view left so that the plate stays left of the colour bar (BAR_LEFT of the width)."""
+    if view == "top":
+        return
+    plotter.camera.zoom(0.85)
+    plotter.camera.SetWindowCenter(1.0 - BAR_LEFT, 0.0)
+
+
+def _bounds(frames, scale):
+    """(x0, x1, y0, y1, z0, z1) of the drawn plate over all frames."""
+    drawn = _drawn_points(frames, scale)
+    return tuple(np.column_stack([drawn.min(axis=0), drawn.max(axis=0)]).ravel().tolist())
+
+
+def _drawn_points(frames, scale):
+    return np.concatenate([f[2][0] + scale * np.asarray(f[2][2]["displacement"]) for f in frames])
+
+
+def _render(pv, plotter, frames, how, view, annotate, target, progress):
+    """Draw the frames into the target (or a window); returns (the kinds marked, the legend's box or None)."""
     animate = target is not None and target.suffix.lower() in ANIMATIONS
     if animate:
         (plotter.open_movie(str(target), framerate=10) if target.suffix.lower() == ".mp4" else plotter.open_gif(str(target), fps=10))
+    task = progress.task("frame", len(frames)) if animate else None
+    kinds, box = (), None
     for k, frame in enumerate(frames):
-        mesh = _draw(pv, plotter, frame, field, scale, clim, view, annotate, many)
+        mesh, drawn = _draw(pv, plotter, frame, view, annotate, {**how, "caption": how["captions"][k]})
         if k == 0:
-            fit_camera(plotter, mesh.bounds, view)
+            fit_camera(plotter, _bounds(frames, how["scale"]) if view != "top" else mesh.bounds, view)
+            if annotate:
+                clear_of_bar(plotter, view)
+            kinds = tuple(m.kind for m in drawn)
+            if drawn:
+                box = legend_box(plotter, np.concatenate([_drawn_points(frames, how["scale"])] + [m.points() for m in drawn]),
+                                 len(kinds))
+        if box is not None:
+            add_legend(plotter, kinds, box)
         if animate:
             plotter.write_frame()
+            task.update(k + 1, f" {k + 1} of {len(frames)}", final=k + 1 == len(frames))
     if target is None:
         plotter.show()
     elif not animate:
         plotter.screenshot(str(target))
+    return kinds, box

@@ -459,7 +459,7 @@ def tag_colours(values):
 
 def plot_mesh(mesh, scene, path, window=(1000, 800)):
     """PNG of the mesh seen from above (pyvista, off-screen): cells coloured by patch stack with their edges,
-    clamped edges thick red, pinned thick blue, point loads and output points marked and named."""
+    clamped and encastre edges thick red, pinned thick blue, point loads and output points marked and named."""
     values, names = cell_tags(mesh, scene.patches)
     label = {t: n for n, t in names.items()}
     colour = tag_colours(values)
@@ -470,10 +470,10 @@ def plot_mesh(mesh, scene, path, window=(1000, 800)):
         surf.cell_data["rgb"] = (255 * np.array([colour[t] for t in values])).astype(np.uint8)
         plotter.add_mesh(surf, scalars="rgb", rgb=True, show_edges=True, edge_color="black", line_width=0.5, lighting=False)
         L, W = scene.length, scene.width
-        for edge in scene.clamped + scene.pinned:
+        for edge in scene.encastre + scene.clamped + scene.pinned:
             ids = mesh.nodes_on_edge(edge, L, W)
             line = pts[ids][np.lexsort(mesh.nodes[ids].T[::-1])]
-            plotter.add_lines(np.repeat(line, 2, axis=0)[1:-1], color="red" if edge in scene.clamped else "blue", width=6)
+            plotter.add_lines(np.repeat(line, 2, axis=0)[1:-1], color="blue" if edge in scene.pinned else "red", width=6)
         marks = [(ld.at, "F") for ld in scene.point_loads] + [(op.at, op.name) for op in scene.outputs]
         if marks:
             plotter.add_point_labels(np.array([[x, y, 0.0] for (x, y), _ in marks]), [m for _, m in marks], point_size=10,
@@ -481,7 +481,7 @@ def plot_mesh(mesh, scene, path, window=(1000, 800)):
         legend = plotter.add_legend([[label[t], colour[t]] for t in sorted(colour)], size=(0.14, 0.04 * len(colour) + 0.02),
                                     bcolor=(0.3, 0.3, 0.3), face="rectangle")  # entries in their colours
         legend.SetPosition(0.855, 0.4)  # right of the plate (fill 0.7)
-        plotter.add_text(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes (red: clamped, blue: pinned)", font_size=10)
+        plotter.add_text(f"{mesh.num_elements} elements, {mesh.num_nodes} nodes (red: clamped / encastre, blue: pinned)", font_size=10)
         fit_camera(plotter, (0.0, L, 0.0, W, 0.0, 0.0), "top", fill=0.7)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -42,3 +42,26 @@ def static_state(scene, backend):
 def point_uz(result, name, step=-1):
     """u_z of the named output point at a load step."""
     return next(p["displacement"][2] for p in result["steps"][step]["points"] if p["name"] == name)
+
+
+def problem_difference(plus, minus):
+    """(residual(x), tangent(x)) of the FEniCSx problem ``plus`` less its twin ``minus`` at the unknowns x (a NumPy
+    array, serial): the part one has and the other lacks (their elastic parts cancel to round-off on a soft plate)."""
+    import scipy.sparse as sp
+
+    def vec(p, x):
+        v = p.initial()
+        v.setArray(x)
+        return v
+
+    def residual(x):
+        return sum(s * p.residual(vec(p, x), 1.0, p.new_residual_vector()).getArray() for s, p in ((1, plus), (-1, minus)))
+
+    def tangent(x):
+        out = []
+        for p in (plus, minus):
+            ai, aj, av = p.tangent(vec(p, x), 1.0).getValuesCSR()
+            out.append(sp.csr_matrix((av, aj, ai), shape=(p.n_local, p.n_local)))
+        return out[0] - out[1]
+
+    return residual, tangent

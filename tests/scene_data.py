@@ -18,7 +18,7 @@ PIEZO_PLATE = {
          "bottom": {"material": "pzt", "thickness": 0.3e-3, "role": "sensor", "electrode": "patch"}},
     ],
     "mesh": {"nx": 3, "ny": 2},
-    "boundary": {"clamped": ["x=0"]},
+    "boundary": {"encastre": ["x=0"]},  # the paper's clamp (the numbers of the tests that use it)
     "loads": {"point": [{"at": [0.3, 0.2], "force": [0.0, 0.0, -5.0]}]},
     "analysis": {"load_steps": 2},
     "outputs": {"points": [{"name": "corner", "at": [0.3, 0.2]}]},

@@ -13,18 +13,17 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from formulation.fenicsx import run_fenicsx
+from formulation.api import set_key
 from formulation.physics.scene import load_scene, parse_scene
 from verification.analytic import load_cases as lc
 from verification.analytic import modal as modal_ref
 from verification.analytic.references import elastica_tip, euler_bernoulli_frequency, laminate_free_curvature, roll_up_tip
 from verification.direct.model import build_model
 from verification.direct.post import strains_at
-from verification.direct.run import run_direct
-from verification.direct.static import solve_static
-from verification.paper import SCENES, case1
+from verification.paper import CROSS_CHECK, PRODUCT, SCENES, case1
 from verification.peers import exudyn as peer_exudyn
 from verification.peers import exudyn_modal
+from verification.solving import newton_iterations, relative_difference, sweep, timed_solve
 from verification.studies import modal as modal_study
 
 
@@ -68,50 +67,64 @@ def check(quick=False):
     return deco
 
 
-def _run(scene, backend="direct"):
-    """Solve a scene with one back end; (result, wall seconds); a failed solve raises."""
-    runner = run_fenicsx if backend == "fenicsx" else run_direct
-    t0 = time.perf_counter()
-    result, ok = runner(scene, progress=False)
-    if not ok:
-        raise RuntimeError(result["solver"]["message"])
-    return result, time.perf_counter() - t0
-
-
 # --------------------------------------------------------------------------- scenes of the references
 E_STRIP, H_STRIP = 200e9, 1e-3
 
 
+def with_values(data, values):
+    """Scene tables ``data`` with the key paths of ``values`` set (formulation.api.set_key), as a Scene."""
+    for path, value in values.items():
+        data = set_key(data, path, value)
+    return parse_scene(data)
+
+
+def elastica_load(alpha, length=1.0, width=0.05, thickness=H_STRIP):
+    """The elastica strip's values of a dead transverse tip load P = alpha EI / L^2 (key paths for
+    Simulation.set): P / 2 on each tip corner, and the load steps it needs."""
+    P = alpha * E_STRIP * width * thickness**3 / 12 / length**2
+    return {"title": f"elastica strip, P L^2 / EI = {alpha:g}", "loads.point[0].force": [0, 0, P / 2],
+            "loads.point[1].force": [0, 0, P / 2], "analysis.load_steps": max(10, int(2 * alpha))}
+
+
 def elastica_scene(alpha, nx, length=1.0, width=0.05, form="exact", thickness=H_STRIP, nu=0.0, ny=1):
     """A cantilever strip (nu = 0 unless given) under a dead transverse tip load P = alpha EI / L^2."""
-    P = alpha * E_STRIP * width * thickness**3 / 12 / length**2
-    return parse_scene({
-        "title": f"elastica strip, P L^2 / EI = {alpha:g}", "plate": {"length": length, "width": width},
+    return with_values({
+        "plate": {"length": length, "width": width},
         "materials": {"steel": {"youngs_modulus": E_STRIP, "poisson_ratio": nu, "density": 7800.0}},
         "laminate": {"base": {"material": "steel", "thickness": thickness}},
         "mesh": {"nx": nx, "ny": ny}, "boundary": {"clamped": ["x=0"]},
-        "loads": {"point": [{"at": [length, 0.0], "force": [0, 0, P / 2]}, {"at": [length, width], "force": [0, 0, P / 2]}]},
-        "analysis": {"curvature": form, "load_steps": max(10, int(2 * alpha)), "max_iterations": 40},
+        "loads": {"point": [{"at": [length, 0.0]}, {"at": [length, width]}]},
+        "analysis": {"curvature": form, "max_iterations": 40},
         "outputs": {"points": [{"name": "tip", "at": [length, width / 2]}]},
-    })
+    }, elastica_load(alpha, length, width, thickness))
+
+
+def bimorph_voltage(voltage, steps=8, unimorph=False):
+    """The piezo strip's values of an actuator voltage (key paths for Simulation.set): bimorph top +V, bottom -V;
+    unimorph top +V; and the load steps."""
+    values = {"title": f"{'unimorph' if unimorph else 'bimorph'} strip, {voltage:g} V", "patches.piezo.top.voltage": voltage,
+              "analysis.load_steps": steps}
+    if not unimorph:
+        values["patches.piezo.bottom.voltage"] = -voltage
+    return values
 
 
 def bimorph_scene(voltage, nx, length=0.5, width=1e-3, unimorph=False, steps=8, form="exact"):
     """A nu = 0 strip fully covered by piezo layers; bimorph: top +V, bottom -V (a pure moment);
     unimorph: top actuator only (membrane and bending coupled through B)."""
-    top = {"material": "pzt", "thickness": 0.25e-3, "role": "actuator", "voltage": voltage}
+    top = {"material": "pzt", "thickness": 0.25e-3, "role": "actuator"}
     patch = {"name": "piezo", "x": [0.0, length], "y": [0.0, width], "top": top}
     if not unimorph:
-        patch["bottom"] = {**top, "voltage": -voltage}
-    return parse_scene({
-        "title": f"{'unimorph' if unimorph else 'bimorph'} strip, {voltage:g} V", "plate": {"length": length, "width": width},
+        patch["bottom"] = dict(top)
+    return with_values({
+        "plate": {"length": length, "width": width},
         "materials": {"base": {"youngs_modulus": 1e9, "poisson_ratio": 0.0, "density": 1200.0},
                       "pzt": {"youngs_modulus": 2e9, "poisson_ratio": 0.0, "density": 1800.0, "e31": -10.0, "permittivity": 1e-8}},
         "laminate": {"base": {"material": "base", "thickness": 0.5e-3}}, "patches": [patch],
         "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
-        "analysis": {"curvature": form, "load_steps": steps, "max_iterations": 40},
+        "analysis": {"curvature": form, "max_iterations": 40},
         "outputs": {"points": [{"name": "tip", "at": [length, width / 2]}, {"name": "probe", "at": [0.75 * length, width / 2]}]},
-    })
+    }, bimorph_voltage(voltage, steps, unimorph))
 
 
 def free_curvature(scene):
@@ -124,15 +137,17 @@ def free_curvature(scene):
 # --------------------------------------------------------------------------- the checks
 @check(quick=True)
 def case1_vs_abaqus():
+    """The product (FEniCSx) against ABAQUS, the direct back end's tip beside it (verification.paper.case1.run)."""
     out = []
-    tips = {}
-    for form in ("exact", "simplified"):
-        t0 = time.perf_counter()
-        tips[form] = case1.tip_deflection(form, 48)[0]
-        out.append(Check("paper case 1 (48 el.)", f"tip u_z, {form} curvature (m)", tips[form], case1.ABAQUS_TIP,
-                         "ABAQUS, paper sec. 3.1", 0.02, wall=time.perf_counter() - t0))
-    out.append(Check("paper case 1 (48 el.)", "tip u_z, simplified vs exact (m)", tips["simplified"], tips["exact"],
-                     "paper: the two forms agree", 0.005))
+    rows = {form: case1.run(form, 48) for form in ("exact", "simplified")}
+    for form, r in rows.items():
+        out.append(Check("paper case 1 (48 el.)", f"tip u_z, {form} curvature (m)", r["tip_uz"], case1.ABAQUS_TIP,
+                         "ABAQUS, paper sec. 3.1", 0.02, backend=PRODUCT, wall=r["wall_s"]))
+        out.append(Check("paper case 1 (48 el.)", f"tip u_z, {form} curvature: |fenicsx - direct| / |direct|",
+                         r["difference"]["tip_uz"], 0.0, "direct back end, same mesh and Gauss rule", 1e-8, backend=PRODUCT,
+                         absolute=True, wall=r[f"{CROSS_CHECK}_wall_s"]))
+    out.append(Check("paper case 1 (48 el.)", "tip u_z, simplified vs exact (m)", rows["simplified"]["tip_uz"], rows["exact"]["tip_uz"],
+                     "paper: the two forms agree", 0.005, backend=PRODUCT))
     return out
 
 
@@ -146,19 +161,28 @@ def elastica_full():
     return _elastica((1.0, 2.0, 5.0, 10.0, 20.0), 32)
 
 
+def sweeps_by_mesh(values, mesh_of):
+    """{mesh: [values on it]} in the order of ``values``: the sweeps one Simulation each can run."""
+    groups = {}
+    for v in values:
+        groups.setdefault(mesh_of(v), []).append(v)
+    return groups
+
+
 def _elastica(alphas, nx):
+    """The tip load swept on one Simulation per mesh (the larger rotations need a finer mesh for the same tolerance)."""
     out = []
-    for alpha in alphas:
-        nx_a = nx if alpha <= 10 else 2 * nx  # the larger rotations need a finer mesh for the same tolerance
-        x, z, _ = elastica_tip(alpha)
-        res, wall = _run(elastica_scene(alpha, nx_a))
-        d = res["steps"][-1]["points"][0]["displacement"]
-        tol = 2e-3 if nx < 32 else 2e-4
-        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip deflection w/L", d[2], z,
-                         "Euler elastica (Bisshopp-Drucker), shooting in verification.analytic.references", tol, wall=wall,
-                         extra={"newton_iterations": sum(res["solver"]["newton_iterations"])}))
-        out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip x/L", 1.0 + d[0], x,
-                         "Euler elastica (Bisshopp-Drucker)", tol, wall=0.0))
+    tol = 2e-3 if nx < 32 else 2e-4
+    for nx_a, group in sweeps_by_mesh(alphas, lambda alpha: nx if alpha <= 10 else 2 * nx).items():
+        runs = sweep(elastica_scene(group[0], nx_a), [elastica_load(alpha) for alpha in group])
+        for alpha, (sol, wall) in zip(group, runs, strict=True):
+            x, z, _ = elastica_tip(alpha)
+            d = sol.points["tip"]
+            out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip deflection w/L", d[2], z,
+                             "Euler elastica (Bisshopp-Drucker), shooting in verification.analytic.references", tol, wall=wall,
+                             extra={"newton_iterations": newton_iterations(sol)}))
+            out.append(Check(f"elastica strip, PL^2/EI = {alpha:g} ({nx_a} el.)", "tip x/L", 1.0 + d[0], x,
+                             "Euler elastica (Bisshopp-Drucker)", tol, wall=0.0))
     return out
 
 
@@ -176,11 +200,12 @@ def _roll_up(fractions, nx, tol):
     """A bimorph strip rolled by its voltage into fractions of a full circle (k L = 2 pi fraction)."""
     length = 0.5
     _, kap1 = free_curvature(bimorph_scene(1.0, 1))
+    volts = [2 * math.pi * frac / (length * kap1[0]) for frac in fractions]
+    steps = [max(4, int(16 * frac)) for frac in fractions]
+    runs = sweep(bimorph_scene(volts[0], nx, steps=steps[0]), [bimorph_voltage(v, n) for v, n in zip(volts, steps, strict=True)])
     out = []
-    for frac in fractions:
-        volt = 2 * math.pi * frac / (length * kap1[0])
-        res, wall = _run(bimorph_scene(volt, nx, steps=max(4, int(16 * frac))))
-        d = res["steps"][-1]["points"][0]["displacement"]
+    for frac, volt, (sol, wall) in zip(fractions, volts, runs, strict=True):
+        d = sol.points["tip"]
         x, z = roll_up_tip(kap1[0] * volt, length)
         err = math.hypot(length + d[0] - x, d[2] - z) / length
         out.append(Check(f"bimorph roll-up to {frac:g} circle ({nx} el.)", "|r_tip - r_arc| / L", err, 0.0,
@@ -200,13 +225,11 @@ def small_voltage_laminate_theory():
     for unimorph in (False, True):
         scene = bimorph_scene(1e-4, 16, width=0.05, unimorph=unimorph, steps=1)
         eps_ref, kap_ref = free_curvature(scene)
-        t0 = time.perf_counter()
-        res = solve_static(scene, build_model(scene), progress=False)
-        q = res.system.split(res.u)[0]
-        eps, kap = strains_at(res.system.model, q, (0.375, 0.025))
+        sol, wall = timed_solve(scene)
+        eps, kap = strains_at(build_model(scene), sol.q.ravel(), (0.375, 0.025))
         name = "unimorph" if unimorph else "bimorph"
         out.append(Check(f"{name} strip at 0.1 mV (16 el.)", "kappa_xx at x = 0.75 L (1/m)", kap[0], kap_ref[0],
-                         "classical laminate theory (A, B, D of the stack)", 1e-5, wall=time.perf_counter() - t0))
+                         "classical laminate theory (A, B, D of the stack)", 1e-5, wall=wall))
         if unimorph:
             out.append(Check(f"{name} strip at 0.1 mV (16 el.)", "eps_xx at x = 0.75 L", eps[0], eps_ref[0],
                              "classical laminate theory", 1e-5))
@@ -236,16 +259,14 @@ def first_frequency_scene(time_step=None, end_periods=4.2, nx=8):
 def first_frequency():
     """Free vibration of a nu = 0 strip: period from zero crossings against Euler-Bernoulli."""
     scene, period = first_frequency_scene()
-    t0 = time.perf_counter()
-    result, ok = run_direct(scene, progress=False)
-    t = np.array([h["t"] for h in result["history"]])
-    uz = np.array([h["points"][0]["displacement"][2] for h in result["history"]])
+    sol, wall = timed_solve(scene)
+    t, uz = sol.history["t"], sol.history["tip_uz"]
     s = np.sign(uz)
     idx = np.flatnonzero(s[:-1] * s[1:] < 0)
     tc = t[idx] - uz[idx] * (t[idx + 1] - t[idx]) / (uz[idx + 1] - uz[idx])
     measured = 2 * (tc[-1] - tc[0]) / (len(tc) - 1)
     return [Check("strip free vibration (8 el., 100 steps/period)", "first period (s)", measured, period,
-                  "Euler-Bernoulli cantilever 1.8751^2 sqrt(EI / rho A L^4)", 0.01, wall=time.perf_counter() - t0)]
+                  "Euler-Bernoulli cantilever 1.8751^2 sqrt(EI / rho A L^4)", 0.01, wall=wall)]
 
 
 def corner_plate_scene(nx=6, ny=4, force=-20.0):
@@ -270,8 +291,8 @@ def exudyn_peer():
              ("plate corner force 20 N (6 x 4 el.)", corner_plate_scene(), "corner")]
     out = []
     for name, scene, point in cases:
-        ours, wall = _run(scene)
-        d = next(p for p in ours["steps"][-1]["points"] if p["name"] == point)["displacement"]
+        ours, wall = timed_solve(scene)
+        d = ours.points[point]
         peer, wall_peer = peer_exudyn.solve_static_exudyn(scene)
         out.append(Check(name, "u_z, Exudyn vs direct (m)", float(peer[point][2]), d[2],
                          "direct back end, same mesh and nodal loads; Exudyn's curvature measure differs", 1e-4,
@@ -294,9 +315,8 @@ def exudyn_dynamic_histories(rho_inf, steps_per_period, periods=1.0, force=-1e-4
     """(times, Exudyn tip u_z, direct tip u_z, Exudyn wall, direct wall) of the released strip."""
     scene, _ = small_release_scene(rho_inf, steps_per_period, periods, force)
     t_peer, peer, wall_peer = peer_exudyn.solve_dynamic_exudyn(scene)
-    ours, wall = _run(scene)
-    uz = np.array([h["points"][0]["displacement"][2] for h in ours["history"]])
-    t = np.array([h["t"] for h in ours["history"]])
+    ours, wall = timed_solve(scene)
+    t, uz = ours.history["t"], ours.history["tip_uz"]
     if len(t) != len(t_peer) or np.abs(t - t_peer).max() > 1e-9 * t[-1]:
         raise RuntimeError("Exudyn's output times differ from the scene's")
     return t, peer["tip"][:, 2], uz, wall_peer, wall
@@ -327,17 +347,15 @@ def agreement_checks(cases):
     """Output-point displacements and sensor voltages of the two back ends on the same mesh and rule."""
     out = []
     for name, scene in cases:
-        ref, wall_d = _run(scene)
-        got, wall_f = _run(scene, "fenicsx")
-        for p_ref, p_got in zip(ref["steps"][-1]["points"], got["steps"][-1]["points"], strict=True):
-            a, b = np.array(p_got["displacement"]), np.array(p_ref["displacement"])
-            err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)
-            out.append(Check(name, f"u at {p_ref['name']}: max|u_fenicsx - u_direct| / max|u_direct|", err, 0.0,
+        ref, wall_d = timed_solve(scene)
+        got, wall_f = timed_solve(scene, "fenicsx")
+        for point, u_ref in ref.points.items():
+            err = relative_difference(got.points[point], u_ref)
+            out.append(Check(name, f"u at {point}: max|u_fenicsx - u_direct| / max|u_direct|", err, 0.0,
                              "direct back end, same mesh and Gauss rule", 1e-8, backend="fenicsx", absolute=True, wall=wall_f,
                              extra={"direct_wall": wall_d}))
-        for layer, sv in ref["sensor_voltages"].items():
-            a, b = np.array(got["sensor_voltages"][layer]["voltages"]), np.array(sv["voltages"])
-            err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)
+        for layer, volts in ref.sensor_voltages.items():
+            err = relative_difference(got.sensor_voltages[layer], volts)
             out.append(Check(name, f"sensor voltages {layer}: max rel. difference", err, 0.0, "direct back end", 1e-8,
                              backend="fenicsx", absolute=True))
     return out
@@ -367,7 +385,7 @@ def backends_agree_full():
     return agreement_checks(cases)
 
 
-# --------------------------------------------------------------------------- issue 12: distributed loads, supports
+# --------------------------------------------------------------------------- distributed loads, supports
 #: the relative error of the quarter plates on 16 x 16 elements (measured 1.03e-3 simply supported, 1.96e-3
 #: clamped, both back ends: the discretisation error, order 2) with the tolerances at about twice it
 PLATE_TOLERANCE = {"simply": 2e-3, "clamped": 4e-3}
@@ -381,29 +399,26 @@ def pressure_loads():
     for support in ("simply", "clamped"):
         ref = lc.square_plate_reference(support)
         for backend in ("direct", "fenicsx"):
-            res, wall = _run(lc.square_plate(support, 16, quarter=True), backend)
+            res, wall = timed_solve(lc.square_plate(support, 16, quarter=True), backend)
             name = "simply supported" if support == "simply" else "clamped"
-            out.append(Check(f"square plate, uniform pressure, {name} (quarter, 16 x 16)", "centre w (m)",
-                             res["steps"][-1]["points"][0]["displacement"][2], ref,
+            out.append(Check(f"square plate, uniform pressure, {name} (quarter, 16 x 16)", "centre w (m)", res.points["centre"][2], ref,
                              "Navier's series" if support == "simply" else "Timoshenko's superposition (0.00126532 q a^4 / D)",
                              PLATE_TOLERANCE[support], backend=backend, wall=wall))
     for backend in ("direct", "fenicsx"):
-        res, wall = _run(lc.weight_cantilever(8), backend)
-        out.append(Check("cantilever under its own weight (8 el.)", "tip w (m)", res["steps"][-1]["points"][0]["displacement"][2],
+        res, wall = timed_solve(lc.weight_cantilever(8), backend)
+        out.append(Check("cantilever under its own weight (8 el.)", "tip w (m)", res.points["tip"][2],
                          lc.weight_cantilever_reference(), "q L^4 / (8 EI); (w / L)^2 = 2e-6 nonlinearity", 1e-5,
                          backend=backend, wall=wall))
         _, z, _ = elastica_tip(5.0)
-        res, wall = _run(lc.line_elastica(elastica_scene(5.0, 16)), backend)
-        out.append(Check("elastica strip, end line force, PL^2/EI = 5 (16 el.)", "tip deflection w/L",
-                         res["steps"][-1]["points"][0]["displacement"][2], z, "Euler elastica (Bisshopp-Drucker)", 4e-3,
-                         backend=backend, wall=wall))
+        res, wall = timed_solve(lc.line_elastica(elastica_scene(5.0, 16)), backend)
+        out.append(Check("elastica strip, end line force, PL^2/EI = 5 (16 el.)", "tip deflection w/L", res.points["tip"][2], z,
+                         "Euler elastica (Bisshopp-Drucker)", 4e-3, backend=backend, wall=wall))
     return out + agreement_checks([(f"strip under a {kind} pressure, 4 x 2, w ~ 0.8 L", lc.pressure_strip(follower))
                                    for kind, follower in (("dead", False), ("follower", True))])
 # --------------------------------------------------------------------------- modal analysis and linear buckling
 def _modes(scene, backend="direct"):
-    result, wall = _run(scene, backend)
-    key = "frequency" if scene.analysis.kind == "modal" else "load_factor"
-    return [m[key] for m in result["modes"]], wall
+    sol, wall = timed_solve(scene, backend)
+    return [m.frequency if scene.analysis.kind == "modal" else m.load_factor for m in sol.modes], wall
 
 
 @check(quick=True)

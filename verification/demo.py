@@ -13,24 +13,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-from formulation.fenicsx.run import run_fenicsx
-from formulation.physics.scene import load_scene
 from formulation.results import write_json
-from verification.direct.run import run_direct
-from verification.paper.case1 import ABAQUS_TIP, FORMS, SCENE
+from verification.paper import CROSS_CHECK
+from verification.paper.case1 import ABAQUS_TIP, FORMS, run
 
 AGREE = 1e-8  # relative: the back ends solve the same discrete problem to the Newton tolerance
-
-
-def tip(runner, scene):
-    t0 = time.perf_counter()
-    result, ok = runner(scene, progress=False)
-    if not ok:
-        raise RuntimeError(result["solver"]["message"])
-    return result["steps"][-1]["points"][0]["displacement"][2], time.perf_counter() - t0, sum(result["solver"]["newton_iterations"])
 
 
 def main(argv=None):
@@ -42,10 +31,10 @@ def main(argv=None):
     print(f"{'curvature':>10} | {'FEniCSx':>12} {'s':>6} | {'direct':>12} {'s':>6} | {'|rel diff|':>10} | {'vs ABAQUS':>9} | Newton its")
     rows, ok = [], True
     for form in FORMS:
-        scene = load_scene(SCENE, {"mesh": {"nx": args.elements}, "analysis": {"curvature": form}})
-        uf, tf, itf = tip(run_fenicsx, scene)
-        ud, td, itd = tip(run_direct, scene)
-        diff = abs(uf - ud) / abs(ud)
+        r = run(form, args.elements)
+        uf, ud, diff = r["tip_uz"], r[CROSS_CHECK]["tip_uz"], r["difference"]["tip_uz"]
+        tf, td = r["wall_s"], r[f"{CROSS_CHECK}_wall_s"]
+        itf, itd = r["newton_iterations"], r[f"{CROSS_CHECK}_newton_iterations"]
         ok &= diff <= AGREE
         rows.append({"form": form, "fenicsx": uf, "direct": ud, "rel_diff": diff, "wall": [tf, td], "newton": [itf, itd]})
         print(f"{form:>10} | {uf:12.6f} {tf:6.2f} | {ud:12.6f} {td:6.2f} | {diff:10.1e} | {100 * (uf - ABAQUS_TIP) / ABAQUS_TIP:+8.2f}% | "

@@ -18,6 +18,7 @@ written to the report with the convergence tables of the plate references (atomi
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import re
 import shutil
@@ -34,12 +35,10 @@ import numpy as np
 from formulation.physics.scene import parse_scene
 from formulation.results import atomic_write
 from verification.analytic import plates
-from verification.direct.run import run_direct
+from verification.solving import timed_solve
 
-try:
-    from formulation.fenicsx.run import run_fenicsx
-except ImportError:  # no dolfinx: the convergence tables of the direct back end only
-    run_fenicsx = None
+#: the back ends of the convergence tables (without dolfinx, the direct one only)
+TABLE_BACKENDS = ("direct", "fenicsx") if importlib.util.find_spec("dolfinx") else ("direct",)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,6 +54,9 @@ FAST_TESTS = (
     "tests/verification/analytic/test_curvature_forms.py",
     "tests/verification/analytic/test_sensors.py",
     "tests/verification/analytic/test_supports.py",
+    "tests/verification/analytic/test_classical_supports.py",
+    "tests/verification/analytic/test_moments.py",
+    "tests/verification/analytic/test_free_plate.py",
     "tests/verification/analytic/test_loads.py",
     "tests/verification/analytic/test_modal.py",
     "tests/verification/analytic/test_time_integration.py",
@@ -107,7 +109,7 @@ def _support_mutations():
     """Each support kind dropped on each edge, in each back end; and each kind's components."""
     model, dofs = "verification/direct/loads.py", "formulation/fenicsx/dofs.py"
     out = []
-    for kind in ("clamped", "pinned"):
+    for kind in ("encastre", "clamped", "pinned"):
         for edge in EDGES:
             out.append(_support(f"direct-{kind}-{edge}", f"support {kind} {edge} (direct)", f"{kind} supports skip the edge {edge}",
                                 model, f"    for edge in scene.{kind}:\n", f"    for edge in (e for e in scene.{kind} if e != {edge!r}):\n"))
@@ -115,14 +117,14 @@ def _support_mutations():
                                 dofs, "        for edge in edges:\n",
                                 f"        for edge in (e for e in edges if (kind, e) != ({kind!r}, {edge!r})):\n"))
     return out + [
-        _support("direct-clamp-ry-free", "support clamped (direct)", "a clamp leaves r_y free", model,
-                 'CLAMPED, PINNED = NODAL_DOFS, kind_names("r")', 'CLAMPED, PINNED = kind_names("r", "r_x"), kind_names("r")'),
+        _support("direct-encastre-ry-free", "support encastre (direct)", "an encastre leaves r_y free", model,
+                 'ENCASTRE = NODAL_DOFS', 'ENCASTRE = kind_names("r", "r_x")'),
         _support("direct-pin-z-free", "support pinned (direct)", "a pin leaves r_z free", model,
-                 'CLAMPED, PINNED = NODAL_DOFS, kind_names("r")', 'CLAMPED, PINNED = NODAL_DOFS, ("u_x", "u_y")'),
-        _support("fenicsx-clamp-ry-free", "support clamped (FEniCSx)", "a clamp leaves r_y free", dofs,
-                 '"clamped": NODAL_DOFS', '"clamped": kind_names("r", "r_x")'),
+                 'PINNED = {"x": kind_names("r", "r_y"),', 'PINNED = {"x": ("u_x", "u_y") + kind_names("r_y"),'),
+        _support("fenicsx-encastre-ry-free", "support encastre (FEniCSx)", "an encastre leaves r_y free", dofs,
+                 '"encastre": {"x": NODAL_DOFS, "y": NODAL_DOFS}', '"encastre": {"x": kind_names("r", "r_x"), "y": kind_names("r", "r_x")}'),
         _support("fenicsx-pin-z-free", "support pinned (FEniCSx)", "a pin leaves r_z free", dofs,
-                 '"pinned": kind_names("r")}', '"pinned": ("u_x", "u_y")}'),
+                 '"pinned": {"x": kind_names("r", "r_y"),', '"pinned": {"x": ("u_x", "u_y") + kind_names("r_y"),'),
         _support("fenicsx-edge-y=W-at-length", "support edges (FEniCSx)", "the edge y = W placed at y = L", dofs,
                  '"y=W": (1, width)}', '"y=W": (1, length)}'),
     ]
@@ -263,9 +265,8 @@ def convergence_tables(meshes=(4, 8, 16, 32)):
                 "loads": {"point": [{"at": [a / 2, a / 2], "force": [0.0, 0.0, -P]}]}, "analysis": {"load_steps": 1},
                 "outputs": {"points": [{"name": "centre", "at": [a / 2, a / 2]}]}})
             row = {"n": n}
-            for backend, solve in (("direct", run_direct), ("fenicsx", run_fenicsx)):
-                if solve is not None:
-                    row[backend] = -solve(scene, progress=False)[0]["steps"][-1]["points"][0]["displacement"][2] * D / (P * a * a)
+            for backend in TABLE_BACKENDS:
+                row[backend] = -timed_solve(scene, backend)[0].points["centre"][2] * D / (P * a * a)
             rows.append(row)
         tables[kind] = (reference, rows)
     return tables

@@ -69,7 +69,8 @@ PAPER_FIGURES = ((case2, "Fig. 7, case 2 force against deflection"), (case3b, "F
 
 
 def paper_figures(out, log):
-    """The counterparts of the paper's figures (direct back end): PNGs in ``out``, their names returned."""
+    """The counterparts of the paper's figures (the FEniCSx product, the direct back end's cross-check beside it in
+    case1.md): PNGs in ``out``, their names returned."""
     out.mkdir(parents=True, exist_ok=True)
     made = []
     rows = case1.convergence([1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48])
@@ -128,7 +129,7 @@ def write_report(out, checks, wp_rows, stab_rows, quick, wall, figures=(), skipp
               "for the large-amplitude rows the same drift per integrator (the energy scheme's balance is exact to the",
               "Newton tolerance; reports/energy.md)."]
     if figures:
-        lines += ["", "## The paper's figures (direct back end)", ""]
+        lines += ["", "## The paper's figures (the FEniCSx product; the direct back end as the cross-check)", ""]
         lines += [f"- {title}: `{png}`" for title, png in figures]
         lines += ["- Figs. 13-14 (case 4 dynamics): `python -m verification.paper.case4 --out DIR` (1000 time steps; see README)."]
     out.mkdir(parents=True, exist_ok=True)

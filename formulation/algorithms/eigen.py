@@ -20,6 +20,17 @@ import numpy as np
 DIFFERENCE_STEP = 1e-5
 
 
+#: the shift-and-invert shift of a free plate (no support: its stiffness has six rigid-body modes at omega = 0) relative
+#: to max_i K_ii / max_i M_ii (about the largest eigenvalue): below every eigenvalue, so the nearest ones are the lowest
+FREE_SHIFT = 1e-8
+
+
+def modal_shift(supported, k_max, m_max):
+    """The shift of a modal analysis's shift-and-invert: 0 for a supported plate (K positive definite), else
+    -FREE_SHIFT k_max / m_max (K singular; K - shift M is positive definite)."""
+    return 0.0 if supported else -FREE_SHIFT * float(k_max) / float(m_max)
+
+
 def frequency_entries(omega2, modes):
     """The lowest ``modes`` eigenvalues omega^2 (rad^2/s^2) as result entries, lowest first.
 

@@ -154,6 +154,7 @@ class DynamicBackEnd(Protocol):
     def internal_energy(self, u, t) -> float: ...  # U(u; t): strain + piezo enthalpy, no external work (energy scheme)
     def consistent_voltages(self, u) -> np.ndarray: ...  # u with K_pp dphi = -R_p at t = 0 solved
     def mass_solve(self, rhs) -> np.ndarray: ...  # a: M a = rhs on the rows with inertia, 0 elsewhere
+    def initial_velocity(self) -> np.ndarray: ...  # v at t = 0: [analysis] initial_velocity on r, 0 on slopes, supports, voltages
     def force_values(self, t) -> np.ndarray: ...  # F(t), zero on the voltages
     def record(self, t, u, v) -> dict: ...  # "t", energies "kinetic", "strain", "electric", outputs
 
@@ -317,13 +318,17 @@ T0_PLUS = math.nextafter(0.0, 1.0)
 
 
 def initial_state(backend, u0):
-    """(u, v, a) at t = 0: sensor voltages consistent with the initial shape (K_pp dphi = -R_p),
-    at rest (v = 0), and the consistent acceleration M a = -R(u; 0+) on the rows with inertia, with the
-    loads just after t = 0 (with those at t = 0 a released static state would start with a = 0, an O(1)
-    error in a_0 and an O(h) one in the history at rho_inf < 1)."""
+    """(u, v, a) at t = 0: sensor voltages consistent with the initial shape (K_pp dphi = -R_p), the back
+    end's initial velocity (at rest, or [analysis] initial_velocity), and the consistent acceleration
+    M a = -R(u; 0+) - C v on the rows with inertia, with the loads just after t = 0 (with those at t = 0 a
+    released static state would start with a = 0, an O(1) error in a_0 and an O(h) one in the history at
+    rho_inf < 1)."""
     u = backend.consistent_voltages(u0.copy())
-    a = backend.mass_solve(-backend.residual(u, T0_PLUS))
-    return u, np.zeros_like(u), a
+    v = backend.initial_velocity()
+    rhs = -backend.residual(u, T0_PLUS)
+    if backend.damped and np.any(v):
+        rhs = rhs - backend.damping_times(v)
+    return u, v, backend.mass_solve(rhs)
 
 
 def _record(backend, run, t, u, v, work):
@@ -332,13 +337,33 @@ def _record(backend, run, t, u, v, work):
     run.records.append(rec)
 
 
-def integrate(backend, settings, run, u0, log=None):
+def _report(progress, task, run, step, end, recorded):
+    """A time step's progress line (t / end_time done); at the "newton" level a recorded time's energies too."""
+    t, h, its, rnorm = step
+    task.update(t, f" {run.steps}: t = {t:.5g} s of {end:.5g} s, h = {h:.3g} s, {its} Newton its", final=t >= end * (1 - 1e-12))
+    if recorded and progress.level == "newton":
+        r = run.records[-1]
+        progress.note(f"    recorded t = {t:.5g} s: last |R| = {rnorm:.2e}  T = {r['kinetic']:.4e} U = {r['strain']:.4e} "
+                      f"W = {r['work']:.4e} J")
+
+
+def integrate(backend, settings, run, u0, progress=None):
     """Integrate from u0 (this rank's unknowns, at rest) to settings.end_time; fills ``run`` (a DynamicRun).
 
     ``settings``: rho_inf, time_step, end_time, output_interval, min_time_step, max_cutbacks, adaptive,
     error_tolerance, max_iterations, tolerance.  Raises DynamicError (with ``run``) when a step fails
-    at the smallest step size or an initial solve fails.
+    at the smallest step size or an initial solve fails.  ``progress`` (a formulation.progress.Progress, or
+    None) reports every accepted step, t / end_time the fraction done.
     """
+    task = progress.task("time step", settings.end_time) if progress is not None else None
+    try:
+        return _integrate(backend, settings, run, u0, progress, task)
+    finally:
+        if task is not None:
+            task.close()
+
+
+def _integrate(backend, settings, run, u0, progress, task):
     p = scheme_parameters(settings)
     try:
         u, v, a = initial_state(backend, u0)
@@ -361,8 +386,8 @@ def integrate(backend, settings, run, u0, log=None):
                                f"{h:.3g} s; last converged time {t:.6g} s")
                 raise DynamicError(run.message, run)
             control.cut(h)
-            if log:
-                log(f"  step to t = {t + h:.6g} s failed; time step halved to {control.h:.3g} s")
+            if progress is not None:
+                progress.note(f"  step to t = {t + h:.6g} s failed; time step halved to {control.h:.3g} s")
             continue
         a_new, v_new = newmark(p, h, u_new, u, v, a, backend.q_mask)
         if control.adaptive:
@@ -378,12 +403,11 @@ def integrate(backend, settings, run, u0, log=None):
         run.steps += 1
         run.iterations.append(its)
         control.accepted()
-        if t >= next_out * (1 - 1e-9) or t >= end * (1 - 1e-12):
+        recorded = t >= next_out * (1 - 1e-9) or t >= end * (1 - 1e-12)
+        if recorded:
             _record(backend, run, t, u, v, work)
             next_out += dt_out
-            if log:
-                r = run.records[-1]
-                log(f"  t = {t:.5g} s  step {run.steps}  h = {h:.3g} s  {its} Newton its  "
-                    f"last |R| = {rnorm:.2e}  T = {r['kinetic']:.4e} U = {r['strain']:.4e} W = {r['work']:.4e} J")
+        if task is not None:
+            _report(progress, task, run, (t, h, its, rnorm), end, recorded)
     run.converged = True
     return run

@@ -133,7 +133,7 @@ def next_increment(dlam, nominal, iterations, adaptive):
     return min(max(nominal, dlam), 2.0 * dlam)
 
 
-def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, log=None, adaptive=False):
+def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, progress=None, adaptive=False):
     """Load stepping from lam = 0 (state u0, this rank's unknowns) to lam = 1; returns the last state.
 
     ``solve_at(guess, lam)`` -> (u, iterations, |R|) runs Newton at load factor lam from guess and
@@ -142,8 +142,18 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
     converged step.  ``run`` (a LoadSteppingRun) receives the counters.  Raises SolveError (with
     ``run``) when a step still fails after ``max_cutbacks`` halvings in a row, or at the increment's floor.
     ``adaptive`` (``load_stepping = "adaptive"``): the increment grows past 1 / load_steps after fast steps
-    (:func:`next_increment`); the floor stays 1 / (load_steps 2^max_cutbacks).
+    (:func:`next_increment`); the floor stays 1 / (load_steps 2^max_cutbacks).  ``progress`` (a
+    formulation.progress.Progress, or None) reports each converged step with lam as the fraction done.
     """
+    task = progress.task("load step") if progress is not None else None
+    try:
+        return _step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step, progress, task, adaptive)
+    finally:
+        if task is not None:
+            task.close()
+
+
+def _step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step, progress, task, adaptive):
     nominal = 1.0 / load_steps
     floor = nominal / 2.0**max_cutbacks
     u, lam, dlam, cuts_in_a_row = u0, 0.0, nominal, 0
@@ -155,19 +165,19 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
         try:
             u_new, its, rnorm = solve_at(guess, target)
         except NEWTON_FAILURES as exc:
-            run.cutbacks += 1
-            cuts_in_a_row += 1
-            if log:
-                log(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
-            if cuts_in_a_row > max_cutbacks:
+            if cuts_in_a_row >= max_cutbacks:
                 run.message = (f"static solve: Newton failed at load factor {target:.6f} after "
-                               f"{max_cutbacks} cut-backs ({exc}); last converged load factor {lam:.6f}")
+                               f"{cuts_in_a_row} cut-backs in a row ({exc}); last converged load factor {lam:.6f}")
                 raise SolveError(run.message, run) from None
             if target - lam <= floor * (1.0 + 1e-9):
                 run.message = (f"static solve: Newton failed at load factor {target:.6f} with the load increment at "
                                f"its floor {floor:.3g} = 1 / (load_steps 2^max_cutbacks) ({exc}); "
                                f"last converged load factor {lam:.6f}")
                 raise SolveError(run.message, run) from None
+            run.cutbacks += 1  # counted as done: the failure that ends the solve is not one
+            cuts_in_a_row += 1
+            if progress is not None:
+                progress.note(f"  step to lam = {target:.4f} failed ({exc}); halving the increment")
             dlam = max(dlam / 2.0, floor)
             continue
         u, lam, cuts_in_a_row = u_new, target, 0
@@ -177,8 +187,9 @@ def step_loads(solve_at, u0, load_steps, max_cutbacks, run, stop, on_step=None, 
         run.final_residual = rnorm
         if on_step:
             on_step(lam, u, its, rnorm)
-        if log:
-            log(f"  load step {len(run.iterations):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}")
+        if task is not None:
+            task.update(lam, f" {len(run.iterations):3d}: lam = {lam:.4f}, {its} Newton iterations, |R| = {rnorm:.3e}",
+                        final=lam >= 1.0 - 1e-14)
         dlam = next_increment(dlam, nominal, its, adaptive)
     run.converged = True
     return u

@@ -17,7 +17,8 @@ Residual and tangent are R_u = P^T R_cells - F, K_u = P^T K_cells P.  This is ex
 (the slopes stay physical; shared reference-scaled slopes would not be).
 
 Supports.  Facets on a plate edge by dolfinx's locate_entities_boundary, the vertex DOFs on them by
-locate_dofs_topological: clamped fixes all 9 coordinates, pinned r only, a symmetry plane its
+locate_dofs_topological: encastre fixes all 9 coordinates, clamped r, its derivative along the edge and
+w's normal slope, pinned r and its derivative along the edge (SUPPORT_DOFS), a symmetry plane its
 SYMMETRY_DOFS, a [[boundary.fix]] its components (on an edge with their derivative along it; at a node,
 the vertex by locate_entities), each selected by name (dofnames.nodal_dofs).
 They keep their reference values, or a prescribed displacement lam d set before each load step's
@@ -39,8 +40,11 @@ from formulation.physics.dofnames import NODAL_DOFS, NODAL_SIZE, coordinate, kin
 from formulation.physics.scene import SYMMETRY_DOFS
 
 NCOMP = NODAL_SIZE  # r, r_x, r_y per vertex
-#: which nodal coordinates a support fixes
-SUPPORT_DOFS = {"clamped": NODAL_DOFS, "pinned": kind_names("r")}
+#: which nodal coordinates a support fixes on an edge normal to x (x = 0, L) and to y (y = 0, W): encastre all;
+#: clamped and pinned r and its derivative along the edge (r_y, r_x), clamped also w's normal slope (u_z,x, u_z,y)
+SUPPORT_DOFS = {"encastre": {"x": NODAL_DOFS, "y": NODAL_DOFS},
+                "clamped": {"x": kind_names("r", "r_y") + ("u_z,x",), "y": kind_names("r", "r_x") + ("u_z,y",)},
+                "pinned": {"x": kind_names("r", "r_y"), "y": kind_names("r", "r_x")}}
 
 
 def vertex_space(dm):
@@ -175,7 +179,7 @@ def edge_marker(edge, length, width):
     return lambda x: np.abs(x[axis] - value) <= tol
 
 
-def _support_blocks(scene, dm, V9, layout, edge=None, at=None):
+def support_blocks(scene, dm, V9, layout, edge=None, at=None):
     """Owned vertex blocks on a plate edge (its facets' vertices) or at a point (the vertex there)."""
     tdim = dm.topology.dim
     if edge is not None:
@@ -190,20 +194,20 @@ def _support_blocks(scene, dm, V9, layout, edge=None, at=None):
 
 
 def support_unknowns(scene, dm, V9, layout):
-    """Global indices (owned by this rank) of the supported coordinates: clamped, pinned (SUPPORT_DOFS) and
+    """Global indices (owned by this rank) of the supported coordinates: encastre, clamped, pinned (SUPPORT_DOFS) and
     symmetry edges (formulation.physics.scene.SYMMETRY_DOFS), and each [[boundary.fix]]'s components (on an
     edge with their derivative along it, Fix.dof_names)."""
     dm.topology.create_connectivity(dm.topology.dim - 1, dm.topology.dim)
     fixed = []
-    for kind, edges in (("clamped", scene.clamped), ("pinned", scene.pinned)):
+    for kind, edges in (("encastre", scene.encastre), ("clamped", scene.clamped), ("pinned", scene.pinned)):
         for edge in edges:
-            blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
-            fixed.append(nodal_dofs(blocks, SUPPORT_DOFS[kind], layout.offset).ravel())
+            blocks = support_blocks(scene, dm, V9, layout, edge=edge)
+            fixed.append(nodal_dofs(blocks, SUPPORT_DOFS[kind][edge[0]], layout.offset).ravel())
     for edge in scene.symmetry:
-        blocks = _support_blocks(scene, dm, V9, layout, edge=edge)
+        blocks = support_blocks(scene, dm, V9, layout, edge=edge)
         fixed.append(nodal_dofs(blocks, SYMMETRY_DOFS[edge[0]], layout.offset).ravel())
     for fx in scene.fixes:
-        blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
+        blocks = support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
         fixed.append(nodal_dofs(blocks, fx.dof_names(), layout.offset).ravel())
     return np.unique(np.concatenate(fixed)) if fixed else np.zeros(0, dtype=np.int64)
 
@@ -213,7 +217,7 @@ def prescribed_unknowns(scene, dm, V9, layout):
     values = {}
     for fx in scene.fixes:
         if fx.prescribed():
-            blocks = _support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
+            blocks = support_blocks(scene, dm, V9, layout, edge=fx.edge, at=fx.at)
             for name, d in fx.prescribed().items():
                 values.update({int(i): d for i in nodal_dofs(blocks, (name,), layout.offset).ravel()})
     index = np.array(sorted(values), dtype=np.int64)

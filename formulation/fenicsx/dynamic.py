@@ -16,7 +16,6 @@ over the ranks.  It runs unchanged under MPI.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
 
@@ -26,6 +25,8 @@ from petsc4py import PETSc
 
 from formulation.algorithms.generalized_alpha import DynamicError, DynamicRun, integrate
 from formulation.fenicsx.static import abs_mult, mark_symmetric, snes_options
+from formulation.physics.dofnames import NODAL_SIZE, kind_names, nodal_indices
+from formulation.progress import reporter
 
 __all__ = ["DynamicError", "FenicsxDynamicResult", "FenicsxDynamics", "LinearSolver", "solve_dynamic"]
 
@@ -189,6 +190,16 @@ class FenicsxDynamics:
         a[self.inertia_free] = 0.0
         return a
 
+    def initial_velocity(self):
+        """v at t = 0: the scene's initial_velocity on the vertices' r (u_x, u_y, u_z), 0 on the slopes, the supported
+        coordinates and the voltages."""
+        p = self.dyn.problem
+        v = np.zeros(p.n_local)
+        block = v[: NODAL_SIZE * p.layout.n_vertices].reshape(-1, NODAL_SIZE)
+        block[:, nodal_indices(kind_names("r"))] = np.asarray(p.scene.analysis.initial_velocity)[None, :]
+        v[p.fixed_local] = 0.0
+        return v
+
     def force_values(self, t):
         return self.dyn.force_values(t)
 
@@ -196,19 +207,19 @@ class FenicsxDynamics:
         return self.dyn.record(t, self._vec(u, self.x), self._vec(v, self.y))
 
 
-def solve_dynamic(dyn, settings, points=(), progress=True, petsc_options=None, stream=sys.stderr, initial_state=None):
+def solve_dynamic(dyn, settings, points=(), progress=True, petsc_options=None, stream=None, initial_state=None):
     """Integrate a dynamic scene; raises DynamicError (with the partial result) on failure.
 
     ``initial_state``: a PETSc vector (default: the reference state).  ``points`` is not used: the
     DynamicProblem records its scene's output points (kept for the callers' signature).
     """
     t_start = time.perf_counter()
-    log = (lambda msg: print(msg, file=stream, flush=True)) if progress and dyn.comm.rank == 0 else None
+    report = reporter(progress, dyn.comm.rank, dyn.comm.size, stream)  # formulation.progress: rank 0 reports
     lin = LinearSolver(dyn.comm, settings, petsc_options, dyn.problem.symmetric)
     res = FenicsxDynamicResult(problem=dyn.problem)
     u0 = (dyn.problem.initial() if initial_state is None else initial_state).getArray().copy()
     try:
-        integrate(FenicsxDynamics(dyn, settings, lin), settings, res, u0, log)
+        integrate(FenicsxDynamics(dyn, settings, lin), settings, res, u0, report)
     finally:
         res.timing["total"] = time.perf_counter() - t_start
         lin.close()

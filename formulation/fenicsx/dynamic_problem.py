@@ -19,6 +19,7 @@ from petsc4py import PETSc
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.output import local_state, write_time_series
+from formulation.fields import frame_indices
 from formulation.results import dynamic_result_dict, history_entry
 
 
@@ -156,13 +157,14 @@ def dynamic_result_of(scene, res, timing):
 
 
 def write_dynamic_fields(out_dir, res):
-    """plate.pvd + plate/ in ``out_dir``: one grid per recorded time (formulation.fenicsx.output), each state
-    evaluated from its recorded unknowns (collective)."""
+    """plate.pvd + plate/ in ``out_dir``: one grid per kept recorded time (formulation.fields.frame_indices;
+    formulation.fenicsx.output), each state evaluated from its recorded unknowns (collective)."""
     problem = res.problem
+    kept = frame_indices([rec["t"] for rec in res.records], problem.scene.field_output.interval)
     x = problem.new_residual_vector()
 
     def state(rec):
         x.setArray(rec["u"])
         return local_state(problem, x)
 
-    write_time_series(problem, out_dir, ((rec["t"], state(rec)) for rec in res.records))
+    write_time_series(problem, out_dir, ((res.records[k]["t"], state(res.records[k])) for k in kept))

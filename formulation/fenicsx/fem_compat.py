@@ -10,7 +10,8 @@ this module branches on a version: it asks for elements, spaces, meshes, forms a
                fix), geometry_dofmap, original_cell_index, num_owned_cells, ghost_owners
     geometry   cells_containing (bounding-box tree and exact collision of points with cells)
     forms      compile_form, expression_at, eval_expression, interpolation_points (option names
-               jit_params / jit_options, form_compiler_params / form_compiler_options); FFCx 0.9's
+               jit_params / jit_options, form_compiler_params / form_compiler_options); on_cache_miss
+               (a notice before an uncached compilation, FFCx's cache look-up observed); FFCx 0.9's
                element-tensor update grouped as FFCx 0.5 writes it (CODEGEN_TAG)
     basix      quadrature, tabulate_legendre; the basix 0.5.1 custom-element signature patch
     output     write_vtx (VTXWriter where ADIOS2 exists, dolfinx 0.9), has_vtx
@@ -29,6 +30,7 @@ from pathlib import Path
 import basix
 import dolfinx
 import dolfinx.fem.petsc  # noqa: F401  (makes dolfinx.fem.petsc available)
+import ffcx.codegeneration.jit as _ffcx_jit
 import numpy as np
 import ufl
 from dolfinx import fem
@@ -256,10 +258,40 @@ def quiet_build():
 JIT_KW, FFCX_KW = ("jit_params", "form_compiler_params") if LEGACY else ("jit_options", "form_compiler_options")
 
 
-def compile_form(ufl_form, jit_options=None, form_options=None):
-    """dolfinx.fem.form with version-independent option names; returns (form, seconds)."""
+#: what a cache miss calls before FFCx generates and gcc compiles the module (set by :func:`on_cache_miss`)
+_MISS_NOTICE = []
+
+
+def _noticing_cached_module(module_name, object_names, cache_dir, timeout):
+    """FFCx's cache look-up (ffcx.codegeneration.jit.get_cached_module, the same in FFCx 0.5 and 0.9): it creates
+    ``cache_dir/libffcx_{forms,expressions}_<signature>.c`` exclusively and returns (None, None) when no earlier
+    process did (a miss: this process compiles; ``.c.cached`` marks a finished build), else loads the module."""
+    found = _FFCX_CACHED_MODULE(module_name, object_names, cache_dir, timeout)
+    if found[0] is None and _MISS_NOTICE and not module_name.startswith("libffcx_elements_"):
+        _MISS_NOTICE[-1]()
+    return found
+
+
+_FFCX_CACHED_MODULE = _ffcx_jit.get_cached_module
+_ffcx_jit.get_cached_module = _noticing_cached_module
+
+
+@contextlib.contextmanager
+def on_cache_miss(notice):
+    """Call ``notice()`` (if not None) when a form or expression compiled inside is not in the JIT cache, just before
+    it is compiled (the miss is FFCx's own test: :func:`_noticing_cached_module`)."""
+    _MISS_NOTICE.append(notice or (lambda: None))
+    try:
+        yield
+    finally:
+        _MISS_NOTICE.pop()
+
+
+def compile_form(ufl_form, jit_options=None, form_options=None, notice=None):
+    """dolfinx.fem.form with version-independent option names; returns (form, seconds).  ``notice()`` is called
+    before a compilation the JIT cache cannot spare (:func:`on_cache_miss`)."""
     t0 = time.perf_counter()
-    with quiet_build():
+    with quiet_build(), on_cache_miss(notice):
         form = fem.form(ufl_form, **{JIT_KW: _jit(jit_options), FFCX_KW: dict(form_options or {})})
     return form, time.perf_counter() - t0
 
@@ -336,15 +368,19 @@ def interpolation_points(space):
     return np.asarray(pts() if callable(pts) else pts)
 
 
+#: atan2(y, x) in UFL (UFL 2022: atan_2; UFL 2024, Debian 13: atan2)
+atan2 = getattr(ufl, "atan2", None) or ufl.atan_2
+
+
 def eval_expression(expr, mesh, cells):
     """Values of a compiled expression on cells: (cells, points * value size)."""
     cells = np.asarray(cells, dtype=np.int32)
     return np.asarray(expr.eval(cells) if LEGACY else expr.eval(mesh, cells))
 
 
-def expression_at(ufl_expr, points, jit_options=None):
-    """A compiled expression at given reference points (npts, 2)."""
-    with quiet_build():
+def expression_at(ufl_expr, points, jit_options=None, notice=None):
+    """A compiled expression at given reference points (npts, 2); ``notice`` as for :func:`compile_form`."""
+    with quiet_build(), on_cache_miss(notice):
         return fem.Expression(ufl_expr, np.asarray(points, dtype=np.float64), **{JIT_KW: _jit(jit_options)})
 
 

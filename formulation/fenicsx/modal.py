@@ -35,12 +35,13 @@ from mpi4py import MPI
 from petsc4py import PETSc
 from slepc4py import SLEPc
 
-from formulation.algorithms.eigen import buckling_entries, frequency_entries
+from formulation.algorithms.eigen import buckling_entries, frequency_entries, modal_shift
 from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.dynamic_problem import DynamicProblem
 from formulation.fenicsx.output import write_time_series
 from formulation.fenicsx.static import default_linear_solver, mark_symmetric, solve_static
+from formulation.fields import mode_field_data
 from formulation.physics.dofnames import kind_names, nodal_indices
 
 #: relative tolerance of the converged eigenpairs (SLEPc's residual norm, relative to the eigenvalue)
@@ -56,8 +57,8 @@ def _factor_solver(comm, ksp):
     pc.setFactorSolverType(solver)
 
 
-def _eps(comm, A, B, nev, which):
-    """A GHEP solver for A x = w B x: "target" (nearest 0 by shift-and-invert) or "largest" (B^-1 A)."""
+def _eps(comm, A, B, nev, which, target=0.0):
+    """A GHEP solver for A x = w B x: "target" (nearest ``target`` by shift-and-invert) or "largest" (B^-1 A)."""
     eps = SLEPc.EPS().create(comm)
     eps.setOperators(A, B)
     eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
@@ -66,10 +67,10 @@ def _eps(comm, A, B, nev, which):
     eps.setTolerances(tol=TOLERANCE, max_it=1000)
     st = eps.getST()
     if which == "target":
-        eps.setTarget(0.0)
+        eps.setTarget(target)
         eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_MAGNITUDE)
         st.setType(SLEPc.ST.Type.SINVERT)
-        st.setShift(0.0)
+        st.setShift(target)
     else:
         eps.setWhichEigenpairs(SLEPc.EPS.Which.LARGEST_REAL)
         st.setType(SLEPc.ST.Type.SHIFT)
@@ -119,12 +120,15 @@ def modal(problem, scene, u, lam):
         K.zeroRowsColumns(phi_rows, diag=1.0)
     mark_symmetric(K)
     t1 = time.perf_counter()
-    eps = _eps(problem.comm, K, M, a.modes, "target")
+    # a free plate's K is singular: a shift below 0 (formulation.algorithms.eigen.modal_shift)
+    sigma = modal_shift(scene.supported, K.getDiagonal().norm(PETSc.NormType.NORM_INFINITY),
+                        M.getDiagonal().norm(PETSc.NormType.NORM_INFINITY))
+    eps = _eps(problem.comm, K, M, a.modes, "target", sigma)
     eps.solve()
     w2, X = _pairs(eps, K)
     order = np.argsort(w2)[: a.modes]
     fields = [mode_fields(problem, X[i]) for i in order]
-    eigen = {"method": "SLEPc Krylov-Schur GHEP, shift-invert (sigma = 0), MUMPS", "requested": a.modes,
+    eigen = {"method": f"SLEPc Krylov-Schur GHEP, shift-invert (sigma = {sigma:.3g}), MUMPS", "requested": a.modes,
              "converged": int(len(order))}
     for obj in [eps, K, M] + X:
         obj.destroy()
@@ -282,8 +286,10 @@ def linearisation_state(problem, scene, progress, petsc_options):
     return res.u, 1.0, res
 
 
-def write_modes(problem, out_dir, fields):
+def write_modes(problem, out_dir, fields, modes):
     """modes.pvd + modes/ in ``out_dir``: one grid per mode (time value = mode number), the displacement the
-    interpolated mode, the sensor voltage per sub-cell (collective; rank 0 writes)."""
-    write_time_series(problem, out_dir, [(float(k + 1), f) for k, f in enumerate(fields)], name="modes")
+    interpolated mode, the sensor voltage per sub-cell, its frequency or load factor as field data
+    (formulation.fields.mode_field_data of result.json's ``modes``; collective, rank 0 writes)."""
+    write_time_series(problem, out_dir, [(float(k + 1), f) for k, f in enumerate(fields)], name="modes",
+                      field_data=mode_field_data(modes))
 

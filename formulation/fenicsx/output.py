@@ -25,8 +25,8 @@ import ufl
 from formulation.fenicsx import dofs as dx
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx import ufl_plate as up
-from formulation.fields import Grid, cover_ids, write_grid, write_series
-from formulation.physics.sampling import default_subdivisions, sample_plate
+from formulation.fields import FieldFormat, Grid, cover_ids, write_grid, write_series
+from formulation.physics.sampling import sample_plate, subdivisions
 
 
 @dataclass
@@ -95,7 +95,7 @@ def _strain_expression(problem, n):
         strains = up.Strains(r, problem.form)
         eps, kap = strains.eps(), strains.kappa()
         cache[n] = fc.expression_at(ufl.as_vector([eps[0], eps[1], eps[2], kap[0], kap[1], kap[2]]), _centre_lattice(n),
-                                    problem.jit_options)
+                                    problem.jit_options, notice=problem.compile_notice("strain output"))
     return cache[n]
 
 
@@ -124,7 +124,12 @@ def local_state(problem, u):
     nodal = u.getArray(readonly=True)[: dx.NCOMP * n].reshape(n, dx.NCOMP).copy()
     C = problem.mesh.num_owned
     volt = problem.u.x.array[problem.sensor_table[:, 0]].copy() if problem.slots and C else np.zeros(C)
-    return {"nodal": nodal, "sensor_voltage": volt, "strains": centre_strains(problem, default_subdivisions(problem.mesh.num_cells))}
+    return {"nodal": nodal, "sensor_voltage": volt, "strains": centre_strains(problem, field_subdivisions(problem))}
+
+
+def field_subdivisions(problem):
+    """Sub-rectangles per element edge of the field files: the scene's [outputs.fields] or the default."""
+    return subdivisions(problem.mesh.num_cells, problem.scene.field_output.subdivisions)
 
 
 def gather_state(problem, plate, state):
@@ -144,9 +149,10 @@ def gather_state(problem, plate, state):
     return nodal, volt, strains
 
 
-def field_grid(plate):
-    """(the sampled plate, the field-file Grid with the per-element constants) of a gathered plate."""
-    sp = sample_plate(plate.nodes, plate.elements)
+def field_grid(plate, n=None):
+    """(the sampled plate, n x n per element (None: the default), the field-file Grid with the per-element constants) of
+    a gathered plate."""
+    sp = sample_plate(plate.nodes, plate.elements, n)
     grid = Grid(sp.points, sp.cells, {"element": sp.element, "laminated": plate.laminated[sp.element],
                                       "has_sensor": plate.has_sensor[sp.element], "cover": plate.cover[sp.element]})
     return sp, grid
@@ -167,18 +173,19 @@ def write_static_fields(problem, u, out_dir):
     plate = gather_plate(problem)
     gathered = gather_state(problem, plate, local_state(problem, u))
     if problem.comm.rank == 0:
-        sp, grid = field_grid(plate)
-        write_grid(out_dir, "plate", grid, frame_fields(sp, *gathered))
+        sp, grid = field_grid(plate, field_subdivisions(problem))
+        write_grid(out_dir, "plate", grid, frame_fields(sp, *gathered), fmt=FieldFormat.of(problem.scene))
     if fc.has_vtx():
         problem.set_state(u, 1.0)
         fc.write_vtx(problem.comm, Path(out_dir) / "plate.bp", [problem.displacement_p1()])
 
 
-def write_time_series(problem, out_dir, frames, name="plate"):
+def write_time_series(problem, out_dir, frames, name="plate", field_data=None):
     """``name.pvd`` + ``name/`` in ``out_dir`` of frames [(t, local_state(...) or a mode's part)] (collective; rank 0
-    writes)."""
+    writes); ``field_data``: per frame {name: number} (formulation.fields.write_series)."""
     plate = gather_plate(problem)
     gathered = [(t, gather_state(problem, plate, state)) for t, state in frames]
     if problem.comm.rank == 0:
-        sp, grid = field_grid(plate)
-        write_series(out_dir, name, grid, [(t, frame_fields(sp, *g)) for t, g in gathered])
+        sp, grid = field_grid(plate, field_subdivisions(problem))
+        write_series(out_dir, name, grid, [(t, frame_fields(sp, *g)) for t, g in gathered], FieldFormat.of(problem.scene),
+                     field_data)

@@ -35,8 +35,10 @@ from formulation.fenicsx import loads
 from formulation.fenicsx import ufl_plate as up
 from formulation.fenicsx.extension import ExtraEnergy
 from formulation.fenicsx.mesh import plate_mesh
+from formulation.fenicsx.moments import NodalMoments
 from formulation.physics.scene import SceneError
 from formulation.physics.section_data import cover_data
+from formulation.progress import clock
 
 
 def host_cpu_tag():
@@ -64,6 +66,20 @@ def jit_defaults():
     """
     return {"cffi_extra_compile_args": ["-O2", "-g0", "-march=native", "-ffp-contract=off", "-fno-math-errno",
                                         f"-DANCF_CPU_{host_cpu_tag()}"]}
+
+
+#: cold compilation (FFCx and gcc, flags of jit_defaults) of the forms whose time a user may notice, s, by curvature form
+#: (exact, simplified, linear); measured with dolfinx 0.5.2 on 2 cores (the starter scene, sensors and actuators).  Others:
+#: COMPILE_SECONDS_OTHER
+COMPILE_SECONDS = {"residual": (1.0, 1.0, 0.6), "tangent": (2.5, 2.5, 0.9), "tangent_derivative": (25.0, 25.0, 0.7)}
+COMPILE_SECONDS_OTHER = 2.0
+
+
+def compile_message(name, form):
+    """The line said before an uncached compilation of the form ``name`` (curvature ``form``)."""
+    seconds = COMPILE_SECONDS.get(name, (COMPILE_SECONDS_OTHER,) * 3)[("exact", "simplified", "linear").index(form)]
+    return (f"compiling the {name.replace('_', ' ')} form ({form} curvature) with FFCx and gcc: not in the JIT cache, "
+            f"about {clock(seconds)} on 2 cores (later runs load it from the cache)")
 
 
 def whole_sorted_rows(comm, space, form):
@@ -100,8 +116,9 @@ class PlateProblem:
     """
 
     def __init__(self, scene, comm=None, form=None, jit_options=None, factors=None, contents=None, mesh=None,
-                 extra_energy=None):
+                 extra_energy=None, progress=None):
         self.scene = scene
+        self.progress = progress  # formulation.progress.Progress (notes before an uncached compilation) or None
         self.comm = comm or MPI.COMM_WORLD
         self.form = form or scene.analysis.curvature
         self.jit_options = {**jit_defaults(), **(jit_options or {})}
@@ -146,6 +163,7 @@ class PlateProblem:
         self._x = self.P.createVecLeft()
         self._located = {}  # point -> (local cell, reference coordinates) or None
         self.load_groups = self._load_groups()
+        self.moments = NodalMoments(self) if scene.has_moments else None  # the dead moments
         self.f = self.P.createVecRight()
         self.set_factors(factors or {})
         Vr, self._r_dofs = self._r_space().collapse() if self.slots else (self.V, slice(None))
@@ -168,6 +186,7 @@ class PlateProblem:
         for F in self.load_groups.values():
             F.destroy()
         self.load_groups = self._load_groups()
+        self.moments = NodalMoments(self) if scene.has_moments else None
         self.set_factors(factors or {})
         return True
 
@@ -189,8 +208,14 @@ class PlateProblem:
         """The r part of the plate space (the space itself without sensor slots)."""
         return self.V.sub(0) if self.slots else self.V
 
+    def compile_notice(self, name):
+        """What to say before the form ``name`` is compiled because the JIT cache has no copy (None: nothing)."""
+        if self.progress is None or self.progress.quiet:
+            return None
+        return lambda: self.progress.note(compile_message(name, self.form))
+
     def _compile(self, ufl_form, name):
-        form, seconds = fc.compile_form(ufl_form, self.jit_options)
+        form, seconds = fc.compile_form(ufl_form, self.jit_options, notice=self.compile_notice(name))
         self.compiled.append(name)
         self.timing["jit"] += seconds
         self.jit_seconds[name] = seconds
@@ -338,6 +363,8 @@ class PlateProblem:
         self._b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         self.P.multTranspose(self._b, out)
         out.axpy(-lam, self.f)
+        if self.moments is not None:  # the dead moments' -lam |M| theta (formulation.fenicsx.moments)
+            self.moments.add(lam, residual=out.array)
         out.array[self.fixed_local] = 0.0
         self.timing["assembly"] += time.perf_counter() - t0
         return out
@@ -350,13 +377,22 @@ class PlateProblem:
         fem.petsc.assemble_matrix(self._A, self.K_form)
         self._A.assemble()
         out = self._A.PtAP(self.P, out) if out is not None else self._A.PtAP(self.P)
+        if self.moments is not None:
+            self.moments.add(lam, tangent=out)
         out.zeroRowsColumns(self.fixed.astype(PETSc.IntType), diag=1.0)
         self.timing["assembly"] += time.perf_counter() - t0
         return out
 
     def energy(self, u, lam):
         """Pi(u, lam), the total potential (its form is compiled on first use)."""
-        return self.internal_energy(u, lam) - lam * self.f.dot(u)
+        internal = self.internal_energy(u, lam)  # sets the state u
+        return internal - lam * self.f.dot(u) + (self.moments.add(lam) if self.moments is not None else 0.0)
+
+    def accept(self, u):
+        """A converged state: the dead moments keep its angles as their branch (formulation.fenicsx.moments)."""
+        if self.moments is not None:
+            self.set_state(u)
+            self.moments.accept()
 
     def internal_energy(self, u, lam):
         """int [psi + w_el] dA at (u, lam): the potential without the point loads' work, summed over the ranks."""

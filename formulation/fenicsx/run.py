@@ -22,6 +22,7 @@ from formulation.fenicsx.output import write_static_fields
 from formulation.fenicsx.problem import PlateProblem
 from formulation.fenicsx.static import FenicsxSolveError, check_petsc_options, solve_static
 from formulation.physics.scene import SceneError, check_mode_count
+from formulation.progress import reporter
 from formulation.results import Outcome, SolveCounters, eigen_result_dict, history_table, static_result_dict, step_entry
 
 
@@ -89,8 +90,9 @@ class FenicsxSession:
 
     backend = "fenicsx"
 
-    def __init__(self, scene, comm=None, form=None, petsc_options=None, jit_options=None, extra_energy=None):
+    def __init__(self, scene, comm=None, form=None, petsc_options=None, jit_options=None, extra_energy=None, progress=None):
         self.comm = comm or MPI.COMM_WORLD
+        self.progress = reporter(progress, self.comm.rank, self.comm.size)  # the compile notices (formulation.progress)
         if scene.analysis.kind not in KINDS:
             raise SceneError(f"analysis.kind: the fenicsx backend solves {', '.join(KINDS)} scenes, got {scene.analysis.kind!r}")
         check_petsc_options(self.comm, scene.analysis, petsc_options)
@@ -112,7 +114,7 @@ class FenicsxSession:
             level = "problem"  # the new numbers need other form contents (a stack became unsymmetric, ...)
         if level in ("mesh", "problem"):
             self.problem = PlateProblem(scene, self.comm, form=self.form, jit_options=self.jit_options, mesh=self.mesh,
-                                        extra_energy=self.extra_energy)
+                                        extra_energy=self.extra_energy, progress=self.progress)
             self.counters.problem(self.problem)
             for name, value in self.constants.items():  # the values set so far, not those the energy was written with
                 self.set_constant(name, value)
@@ -198,7 +200,7 @@ class FenicsxSession:
                                "assembly": t_static["assembly"] + t_eigen["assembly"],
                                "linear_solve": t_static["linear_solve"] + t_eigen["linear_solve"], "total": time.perf_counter() - t0})
         result = eigen_result_dict(scene, "fenicsx", p, p.nf, static, entries, eigen, timing, _mpi_entries(p))
-        write = (lambda d: modal.write_modes(p, d, fields)) if fields else None
+        write = (lambda d: modal.write_modes(p, d, fields, entries)) if fields else None
         return Outcome(result, len(entries) == a.modes, fields=write, state=EigenState(p, u, fields))
 
     # ------------------------------------------------------------------ reading a state (formulation.api.Solution)

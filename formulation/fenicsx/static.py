@@ -18,7 +18,6 @@ factorization that it rejects is undone in the convergence test.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -30,6 +29,7 @@ from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
 from formulation.algorithms.stepping import LoadSteppingRun, SolveError, TangentReuse, step_loads
 from formulation.physics.scene import SceneError
+from formulation.progress import reporter
 
 REASON = PETSc.SNES.ConvergedReason
 OPTIONS_PREFIX = "ancf_"
@@ -370,7 +370,7 @@ def failure_message(reason, snes):
     return f"SNES {names.get(reason, reason)} after {snes.getIterationNumber()} iterations"
 
 
-def solve_static(problem, settings, points=(), progress=True, petsc_options=None, stream=sys.stderr):
+def solve_static(problem, settings, points=(), progress=True, petsc_options=None, stream=None):
     """Load-stepped static solve (formulation.algorithms.stepping.step_loads with SNES at each load factor);
     records the output-point displacements of every converged step.
 
@@ -378,9 +378,9 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
     """
     t_start = time.perf_counter()
     comm = problem.comm
-    log = (lambda msg: print(msg, file=stream, flush=True)) if progress and comm.rank == 0 else None
+    report = reporter(progress, comm.rank, comm.size, stream)  # formulation.progress: rank 0 reports
     assembly0 = problem.timing["assembly"]
-    newton = NewtonSolver(problem, settings, petsc_options, log)
+    newton = NewtonSolver(problem, settings, petsc_options, report.newton_log)
     res = FenicsxStaticResult(problem=problem, u=problem.initial())
     x = problem.initial()  # SNES's solution vector
 
@@ -398,9 +398,13 @@ def solve_static(problem, settings, points=(), progress=True, petsc_options=None
         res.u = problem.initial()
         res.u.setArray(u)
         res.states.append((lam, its, problem.point_displacements(res.u, points)))
+        problem.accept(res.u)  # the moments' angle branch
+
+    if problem.moments is not None:
+        problem.moments.reset()
 
     try:
-        step_loads(solve_at, res.u.getArray().copy(), settings.load_steps, settings.max_cutbacks, res, newton.stop, on_step, log,
+        step_loads(solve_at, res.u.getArray().copy(), settings.load_steps, settings.max_cutbacks, res, newton.stop, on_step, report,
                    adaptive=settings.load_stepping == "adaptive")
     finally:
         res.timing["total"] = time.perf_counter() - t_start

@@ -52,6 +52,20 @@ class History:
             return 1.0 if t <= 0.0 else 0.0
         raise ValueError(self.kind)
 
+    def describe(self):
+        """The history in words, with its units (``ancf-plate check``)."""
+        p = dict(self.params)
+        if self.kind == "step":
+            return f"step: f = 0 before t0 = {p['t0']:g} s, then 1"
+        if self.kind == "ramp":
+            return f"ramp: f = t / {p['t_ramp']:g} s up to 1"
+        if self.kind == "harmonic":
+            return (f"harmonic: f = {p['offset']:g} + {p['amplitude']:g} sin(2 pi {p['frequency']:g} Hz t + {p['phase']:g} rad), "
+                    f"period {1 / p['frequency']:g} s")
+        if self.kind == "table":
+            return f"table: {len(p['t'])} points, t from {p['t'][0]:g} s to {p['t'][-1]:g} s, f from {min(p['value']):g} to {max(p['value']):g}"
+        return {"constant": "constant: f = 1", "release": "release: f = 1 at t = 0, then 0"}[self.kind]
+
 
 CONSTANT = History("constant")
 

@@ -28,13 +28,21 @@ from formulation.physics import shape
 
 #: derivative tables of the centre state g, in its block order
 CENTRE_DERIVATIVES = ("x", "y", "xx", "yy", "xy")
-#: sub-cells per picture: the default subdivision keeps about this many (2 to 8 per element edge)
-TARGET_SUBCELLS = 40000
+#: sub-cells per field frame: the default subdivision keeps about this many (2 to 8 per element edge), so a
+#: coarse mesh is drawn smooth and a frame grows with the mesh only where 2 per edge exceed it (4 sub-cells per
+#: element).  Measured on 51 frames of a dynamic run of 400 elements (case 4 at 20 x 20): 3 per edge, zlib, Float64
+#: 18 MB (Float32 11 MB); the former 8 per edge (40 000 sub-cells), uncompressed, 309 MB
+TARGET_SUBCELLS = 4000
 
 
 def default_subdivisions(num_elements):
     """Sub-rectangles per element edge: about TARGET_SUBCELLS in all, at least 2, at most 8."""
     return int(np.clip(np.sqrt(TARGET_SUBCELLS / max(num_elements, 1)), 2, 8))
+
+
+def subdivisions(num_elements, requested=None):
+    """The scene's ``outputs.fields.subdivisions`` when given, else :func:`default_subdivisions`."""
+    return int(requested) if requested else default_subdivisions(num_elements)
 
 
 @dataclass

@@ -14,7 +14,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from formulation.physics.dofnames import dof_name
+from formulation.physics.dofnames import NODAL_DOFS, dof_name, kind_names
 from formulation.physics.histories import CONSTANT, parse_history
 from formulation.physics.laminate import make_section, place_layers
 from formulation.physics.numbers import as_number, short_repr
@@ -68,9 +68,12 @@ class Patch:
 
 @dataclass(frozen=True)
 class PointLoad:
+    """[[loads.point]]: a dead force (N) at a point, and a dead moment (N m) at a node (:data:`MOMENT_SIGN`)."""
+
     at: tuple
     force: tuple
     history: str = "constant"  # time history of the force (dynamic analyses)
+    moment: tuple | None = None  # (mx, my) N m, about the reference axes x, y
 
 
 @dataclass(frozen=True)
@@ -87,16 +90,33 @@ class PressureLoad:
 
 @dataclass(frozen=True)
 class LineLoad:
-    """[[loads.line]]: a dead force per unit length (N/m) on an edge, over ``span`` along it."""
+    """[[loads.line]]: a dead force (N/m) and a dead moment (N m/m, :data:`MOMENT_SIGN`) per unit length on an
+    edge, over ``span`` along it."""
 
     edge: str
     span: tuple
     force: tuple
     history: str = "constant"
+    moment: tuple | None = None  # (mx, my) N m/m, about the reference axes x, y
 
 
-#: the components a [[boundary.fix]] can name, and their index in r
-FIX_COMPONENTS = ("ux", "uy", "uz")
+#: a moment [mx, my] is a dead vector M = (mx, my, 0) (right-handed, fixed in space); its work is |M| times the
+#: rotation theta of the director n = r_x x r_y about M's axis a = M / |M|, theta = atan2(n.(a x e_z), n.e_z)
+#: (exact under large rotation about a; the potential -|M| theta), n the director of a node: a line moment is lumped
+#: to the nodes of its span (the trapezoid rule).  my > 0 turns the normal from +z toward +x: on the edge x = L of a
+#: cantilever it bends the plate down (-z); mx > 0 turns it from +z toward -y.  Moments at one node add as vectors.
+#: theta is undefined where the director is parallel to a (n.(a x e_z) = n.e_z = 0): a director has no rotation about itself.
+MOMENT_SIGN = "M = (mx, my, 0) right-handed; work |M| theta, theta the director's rotation about M"
+
+
+#: the components a [[boundary.fix]] can name: ux, uy, uz (index 0, 1, 2 in r) and the rotation (the normal slope
+#: w_,n on an edge, both slopes at a node)
+FIX_COMPONENTS = ("ux", "uy", "uz", "rotation")
+ROTATION = FIX_COMPONENTS.index("rotation")
+#: the slopes of w = u_z a fixed rotation holds: on an edge x = const w_,x, on y = const w_,y, at a node both
+ROTATION_DOFS = {"x": ("u_z,x",), "y": ("u_z,y",), None: ("u_z,x", "u_z,y")}
+#: the [boundary] supports, in the order the back ends apply them (what each fixes: :func:`support_dof_names`)
+SUPPORT_KINDS = ("encastre", "clamped", "pinned", "symmetry")
 #: the nodal coordinates (formulation.physics.dofnames) a symmetry plane fixes: on x = const u_x, the normal
 #: derivatives of u_y and w (u_y,x, u_z,x) and the derivative of u_x along the plane (u_x,y); on y = const the
 #: same with x and y exchanged
@@ -115,19 +135,46 @@ class Fix:
 
     def dof_names(self):
         """The nodal coordinates (formulation.physics.dofnames) it fixes: its components of r, and on an edge also
-        their derivative along it (r_y on x = 0 / L, r_x on y = 0 / W), which the edge's fixed r determines."""
+        their derivative along it (r_y on x = 0 / L, r_x on y = 0 / W), which the edge's fixed r determines; a
+        rotation the normal slope w_,n of the edge (ROTATION_DOFS), at a node both slopes of w."""
         kinds = ("r",) if self.edge is None else ("r", "r_y") if self.edge.startswith("x") else ("r", "r_x")
-        return tuple(dof_name(k, c) for k in kinds for c in self.components)
+        names = tuple(dof_name(k, c) for k in kinds for c in self.components if c != ROTATION)
+        return names + (ROTATION_DOFS[self.edge and self.edge[0]] if ROTATION in self.components else ())
 
     def prescribed(self):
         """{nodal coordinate name: displacement at full load} of the nonzero prescribed values (components of r)."""
         return {dof_name("r", c): d for c, d in zip(self.components, self.displacement, strict=True) if d != 0.0}
 
 
+def support_dof_names(kind, edge):
+    """The nodal coordinates (formulation.physics.dofnames) a [boundary] support of ``kind`` fixes at each node of
+    ``edge``, as the scene keys mean them (each back end selects them with its own code):
+
+    - encastre: every coordinate, r, r_x and r_y (the paper's clamp);
+    - clamped: the classical clamp: r, its derivative along the edge (the edge keeps its place) and the normal
+      slope of w (w_,n = 0); the normal stretch and the in-plane shear (u_n,n, u_t,n) stay free;
+    - pinned: r and its derivative along the edge (w = 0 and u = 0 along the whole edge, not only at nodes);
+    - symmetry: SYMMETRY_DOFS."""
+    axis = edge[0]
+    along = kind_names("r_y" if axis == "x" else "r_x")
+    table = {"encastre": NODAL_DOFS, "clamped": kind_names("r") + along + ROTATION_DOFS[axis],
+             "pinned": kind_names("r") + along, "symmetry": SYMMETRY_DOFS[axis]}
+    return table[kind]
+
+
 @dataclass(frozen=True)
 class OutputPoint:
     name: str
     at: tuple
+
+
+@dataclass(frozen=True)
+class FieldOutput:
+    """[outputs.fields]: the field files' sampling and size (formulation.fields, formulation.physics.sampling)."""
+
+    subdivisions: int | None = None  # sub-rectangles per element edge; None: sampling.subdivisions' default
+    interval: float | None = None  # s between the frames of a dynamic run's plate.pvd; None: at most MAX_FRAMES
+    precision: str = "float64"  # or "float32": the fields' values in single precision (half the size)
 
 
 @dataclass(frozen=True)
@@ -152,6 +199,7 @@ class Analysis:
     error_tolerance: float = 1e-3  # adaptive: local error estimate relative to the step's displacement
     min_time_step: float = 0.0  # 0: time_step / 2^max_cutbacks
     initial: str = "rest"  # "rest" | "static" (static equilibrium under the loads at t = 0)
+    initial_velocity: tuple = (0.0, 0.0, 0.0)  # m/s, of every point at t = 0 (a rigid translation)
     rayleigh_alpha: float = 0.0  # C = alpha M + beta K0
     rayleigh_beta: float = 0.0
     # eigenvalue analyses (kind = "modal" / "buckling")
@@ -193,7 +241,7 @@ class Scene:
     base: Layer
     patches: tuple
     mesh: MeshSpec
-    clamped: tuple
+    clamped: tuple  # edges with the classical clamp (support_dof_names)
     pinned: tuple
     point_loads: tuple
     analysis: Analysis
@@ -203,8 +251,10 @@ class Scene:
     line_loads: tuple = ()
     fixes: tuple = ()
     symmetry: tuple = ()  # edges that are symmetry planes (SYMMETRY_DOFS)
+    encastre: tuple = ()  # edges with every nodal coordinate fixed (the paper's clamp)
     gravity: tuple | None = None  # (gx, gy, gz) m/s^2
     gravity_history: str = "constant"
+    field_output: FieldOutput = FieldOutput()
     path: str = ""
     raw: dict = field(default_factory=dict, repr=False, compare=False)
 
@@ -222,6 +272,16 @@ class Scene:
         return any(p.follower for p in self.pressure_loads)
 
     @property
+    def supported(self):
+        """Whether any support holds the plate (a free one has rigid-body modes: dynamics from rest, modes)."""
+        return any(getattr(self, kind) for kind in SUPPORT_KINDS) or bool(self.fixes)
+
+    @property
+    def has_moments(self):
+        """Whether a point or line load carries a moment (its potential is nonlinear in the coordinates)."""
+        return any(ld.moment is not None for ld in self.point_loads + self.line_loads)
+
+    @property
     def has_prescribed(self):
         return any(f.prescribed() for f in self.fixes)
 
@@ -237,9 +297,21 @@ class Scene:
             out += [(f"loads.line[{k}].span", axis, v) for v in ld.span]
         return out
 
+    def support_list(self):
+        """(support, where, the nodal coordinates it fixes at each node there) of every [boundary] edge and
+        [[boundary.fix]] (support_dof_names, Fix.dof_names)."""
+        out = [(kind, f"edge {edge}", support_dof_names(kind, edge)) for kind in SUPPORT_KINDS
+               for edge in getattr(self, kind)]
+        for f in self.fixes:
+            comps = "[" + ", ".join(FIX_COMPONENTS[c] for c in f.components) + "]"
+            out.append((f"fix {comps}", f"edge {f.edge}" if f.edge else f"node at {list(f.at)}", f.dof_names()))
+        return out
+
     def grid_nodes(self):
-        """(key path, (x, y)) of every point that must be a mesh node: the [[boundary.fix]] at points."""
-        return [(f"boundary.fix[{k}].at", f.at) for k, f in enumerate(self.fixes) if f.at is not None]
+        """(key path, (x, y)) of every point that must be a mesh node: the [[boundary.fix]] at points and the
+        point moments."""
+        return ([(f"boundary.fix[{k}].at", f.at) for k, f in enumerate(self.fixes) if f.at is not None]
+                + [(f"loads.point[{k}].at", ld.at) for k, ld in enumerate(self.point_loads) if ld.moment is not None])
 
     def history(self, name):
         """The History called ``name`` ("constant" is always defined)."""
@@ -448,7 +520,9 @@ def parse_scene(data, path=""):
     _check_prescribed(analysis, supports["fix"])
     _check_follower_solver(analysis, loads["pressure"])
     _check_energy_scheme(analysis, loads)
+    _check_moments(analysis, loads)
     outputs = _outputs(data.get("outputs", {}), L, W)
+    field_output = _field_output(data.get("outputs", {}), analysis)
     _check_stack_resolution(base, patches)
     _check_supported_and_loaded(supports, loads, patches, analysis)
     _check_eigen_scene(analysis, loads)
@@ -456,8 +530,8 @@ def parse_scene(data, path=""):
         title=data["title"], length=L, width=W, materials=materials, base=base, patches=tuple(patches),
         mesh=mesh, clamped=supports["clamped"], pinned=supports["pinned"], point_loads=tuple(loads["point"]),
         analysis=analysis, outputs=tuple(outputs), histories=histories, pressure_loads=tuple(loads["pressure"]),
-        line_loads=tuple(loads["line"]), fixes=tuple(supports["fix"]), symmetry=supports["symmetry"], gravity=loads["gravity"],
-        gravity_history=loads["gravity_history"], path=str(path), raw=data,
+        line_loads=tuple(loads["line"]), fixes=tuple(supports["fix"]), symmetry=supports["symmetry"], encastre=supports["encastre"],
+        gravity=loads["gravity"], gravity_history=loads["gravity_history"], field_output=field_output, path=str(path), raw=data,
     )
 
 
@@ -517,10 +591,10 @@ def _patches(raw, materials, L, W):
 
 
 def _boundary(tab, L, W):
-    """[boundary]: {"clamped": edges, "pinned": edges, "fix": [Fix]}."""
-    _check_keys(tab, ("clamped", "pinned", "symmetry", "fix"), "boundary")
+    """[boundary]: {"encastre": edges, "clamped": edges, "pinned": edges, "symmetry": edges, "fix": [Fix]}."""
+    _check_keys(tab, SUPPORT_KINDS + ("fix",), "boundary")
     supports = {}
-    for kind in ("clamped", "pinned", "symmetry"):
+    for kind in SUPPORT_KINDS:
         edges = tab.get(kind, [])
         if not isinstance(edges, list) or any(not isinstance(e, str) or e not in EDGES for e in edges):
             raise SceneError(f"boundary.{kind}: must be a list of edges from {', '.join(EDGES)}, got {short_repr(edges)}")
@@ -548,6 +622,9 @@ def _fix(tab, where, L, W):
         raise SceneError(f"{where}.components: {short_repr(names)} names a component twice")
     comps = tuple(FIX_COMPONENTS.index(c) for c in names)
     disp = _vector(tab, "displacement", where, len(comps)) if "displacement" in tab else (0.0,) * len(comps)
+    if ROTATION in comps and disp[comps.index(ROTATION)] != 0.0:
+        raise SceneError(f"{where}.displacement[{comps.index(ROTATION)}]: a fixed rotation is held at 0 "
+                         "(prescribed displacements are for ux, uy, uz)")
     return Fix(comps, disp, edge, at)
 
 
@@ -592,9 +669,10 @@ def _loads(tab, L, W):
     out = {"point": [], "pressure": [], "line": []}
     for i, ld in enumerate(_array_of_tables(tab, "point", "loads")):
         where = f"loads.point[{i}]"
-        _check_keys(ld, ("at", "force", "history"), where, required=("at", "force"))
+        _check_keys(ld, ("at", "force", "moment", "history"), where, required=("at",))
         history = _history_name(ld, where)
-        out["point"].append(PointLoad(_point_on_plate(ld, "at", where, L, W), _vector(ld, "force", where, 3), history))
+        force, moment = _force_and_moment(ld, where)
+        out["point"].append(PointLoad(_point_on_plate(ld, "at", where, L, W), force, history, moment))
     for i, ld in enumerate(_array_of_tables(tab, "pressure", "loads")):
         out["pressure"].append(_pressure(ld, f"loads.pressure[{i}]", L, W))
     for i, ld in enumerate(_array_of_tables(tab, "line", "loads")):
@@ -604,6 +682,14 @@ def _loads(tab, L, W):
         raise SceneError("loads.gravity_history: there is no loads.gravity")
     out["gravity_history"] = _name(tab, "gravity_history", "loads", "constant", what="the name of a [histories] table")
     return out
+
+
+def _force_and_moment(tab, where):
+    """(force (3,), moment (2,) or None) of a point or line load: at least one given; no force is (0, 0, 0)."""
+    if "force" not in tab and "moment" not in tab:
+        raise SceneError(f"{where}: needs a force or a moment")
+    force = _vector(tab, "force", where, 3) if "force" in tab else (0.0, 0.0, 0.0)
+    return force, _vector(tab, "moment", where, 2) if "moment" in tab else None
 
 
 def _history_name(tab, where):
@@ -623,11 +709,12 @@ def _pressure(tab, where, L, W):
 
 def _line_load(tab, where, L, W):
     """One [[loads.line]]: edge, span along it (default the whole edge), force per length, history."""
-    _check_keys(tab, ("edge", "span", "force", "history"), where, required=("edge", "force"))
+    _check_keys(tab, ("edge", "span", "force", "moment", "history"), where, required=("edge",))
     edge = _choice(tab, "edge", where, EDGES, None)
     extent = W if edge.startswith("x") else L
     span = _interval(tab, "span", where, 0.0, extent) if "span" in tab else (0.0, extent)
-    return LineLoad(edge, span, _vector(tab, "force", where, 3), _history_name(tab, where))
+    force, moment = _force_and_moment(tab, where)
+    return LineLoad(edge, span, force, _history_name(tab, where), moment)
 
 
 ANALYSIS_KINDS = ("static", "dynamic", "modal", "buckling")
@@ -660,7 +747,7 @@ def _analysis(an):
 
 def _outputs(tab, L, W):
     """[[outputs.points]]: the list of OutputPoint (on the plate)."""
-    _check_keys(tab, ("points",), "outputs")
+    _check_keys(tab, ("points", "fields"), "outputs")
     outputs, names = [], set()
     for i, pt in enumerate(_array_of_tables(tab, "points", "outputs")):
         where = f"outputs.points[{i}]"
@@ -671,6 +758,21 @@ def _outputs(tab, L, W):
         names.add(name)
         outputs.append(OutputPoint(name, _point_on_plate(pt, "at", where, L, W)))
     return outputs
+
+
+MAX_SUBDIVISIONS = 16
+PRECISIONS = ("float64", "float32")
+
+
+def _field_output(tab, analysis):
+    """[outputs.fields]: subdivisions (1..MAX_SUBDIVISIONS), interval (s, dynamics), precision."""
+    fl = tab.get("fields", {})
+    _check_keys(fl, ("subdivisions", "interval", "precision"), "outputs.fields")
+    if "interval" in fl and analysis.kind != "dynamic":
+        raise SceneError('outputs.fields.interval: only for kind = "dynamic" (the time between field frames)')
+    sub = _integer(fl, "subdivisions", "outputs.fields", None, maximum=MAX_SUBDIVISIONS) if "subdivisions" in fl else None
+    interval = _number(fl, "interval", "outputs.fields", positive=True) if "interval" in fl else None
+    return FieldOutput(sub, interval, _choice(fl, "precision", "outputs.fields", PRECISIONS, "float64"))
 
 
 #: the thinnest layer of a stack, relative to the stack's thickness, whose place z0 < z1 double precision resolves
@@ -690,11 +792,22 @@ def _check_stack_resolution(base, patches):
                                      f"{total:g} m (laminate.base.thickness {base.thickness:g} m); the layer cannot be resolved")
 
 
+def solves_static_state(analysis):
+    """Whether the analysis solves for a static state (statics, buckling, a dynamic run from a static state, modes
+    about one): only that needs supports; dynamics from rest and modes about the reference do not."""
+    if analysis.kind == "dynamic":
+        return analysis.initial == "static"
+    return not (analysis.kind == "modal" and analysis.about == "reference")
+
+
 def _check_supported_and_loaded(supports, loads, patches, analysis):
-    """A static solution needs a support, and something must load the plate (not a modal analysis about the reference)."""
-    if not any(supports[k] for k in ("clamped", "pinned", "symmetry", "fix")):
-        raise SceneError("boundary: no support given; a free plate has rigid-body modes and no static solution")
-    if analysis.kind == "modal" and analysis.about == "reference":
+    """A static solution needs a support, and something must load the plate (not a modal analysis about the
+    reference, nor a dynamic run with an initial velocity)."""
+    if not any(supports[k] for k in SUPPORT_KINDS + ("fix",)) and solves_static_state(analysis):
+        needs = "analysis.initial = \"static\" solves" if analysis.kind == "dynamic" else f"kind = \"{analysis.kind}\" needs"
+        raise SceneError(f"boundary: no support given; a free plate has rigid-body modes and no static solution "
+                         f"({needs} one; a dynamic run from rest or modes about the reference need no support)")
+    if analysis.kind == "modal" and analysis.about == "reference" or any(analysis.initial_velocity):
         return
     loaded = loads["point"] or loads["pressure"] or loads["line"] or loads["gravity"] is not None
     if not loaded and not any(f.prescribed() for f in supports["fix"]) and not any(
@@ -737,7 +850,7 @@ def _eigen_settings(an):
 
 
 DYNAMIC_KEYS = ("end_time", "time_step", "rho_inf", "output_interval", "adaptive", "error_tolerance", "min_time_step",
-                "initial", "rayleigh_alpha", "rayleigh_beta", "integrator")
+                "initial", "initial_velocity", "rayleigh_alpha", "rayleigh_beta", "integrator")
 INTEGRATORS = ("generalized-alpha", "energy")
 
 
@@ -760,6 +873,7 @@ def _dynamic_settings(an):
         "rayleigh_alpha": _number(an, "rayleigh_alpha", "analysis", default=0.0),
         "rayleigh_beta": _number(an, "rayleigh_beta", "analysis", default=0.0),
         "integrator": _choice(an, "integrator", "analysis", INTEGRATORS, "generalized-alpha"),
+        "initial_velocity": _vector(an, "initial_velocity", "analysis", 3) if "initial_velocity" in an else (0.0, 0.0, 0.0),
     }
     if out["integrator"] == "energy" and "rho_inf" in an:
         raise SceneError('analysis.rho_inf: only for integrator = "generalized-alpha" (the energy scheme has no numerical dissipation)')
@@ -781,6 +895,15 @@ def _dynamic_settings(an):
         raise SceneError(f"analysis.min_time_step: allows end_time / min_time_step = "
                          f"{out['end_time'] / out['min_time_step']:.3g} steps, more than {100 * MAX_TIME_STEPS}")
     return out
+
+
+def _check_moments(analysis, loads):
+    """Moments (a nonlinear potential of the director) are solved in statics; the time integration, the eigenvalue
+    analyses and the records of the work do not take them."""
+    for kind in ("point", "line"):
+        for i, ld in enumerate(loads[kind]):
+            if ld.moment is not None and analysis.kind != "static":
+                raise SceneError(f'loads.{kind}[{i}].moment: moments are for kind = "static" (the analysis is "{analysis.kind}")')
 
 
 def _check_energy_scheme(analysis, loads):

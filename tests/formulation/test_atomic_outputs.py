@@ -37,9 +37,10 @@ HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 def _scenes(tmp):
     paths = {}
-    for name, nx in (("A", 3), ("B", 24)):
+    for name, nx, steps in (("A", 3, 2), ("B", 24, 3)):  # other load steps: steps.csv tells A from B too
         paths[name] = tmp / f"{name}.toml"
-        paths[name].write_text(dumps({**SCENE, "title": f"kill test {name}", "mesh": {"nx": nx, "ny": 1}}))
+        paths[name].write_text(dumps({**SCENE, "title": f"kill test {name}", "mesh": {"nx": nx, "ny": 1},
+                                      "analysis": {"load_steps": steps}}))
     return paths
 
 

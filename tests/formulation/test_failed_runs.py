@@ -28,7 +28,7 @@ ROLL_UP = {
     "laminate": {"base": {"material": "base", "thickness": 0.5e-3}},
     "patches": [{"name": "piezo", "x": [0.0, 0.5], "y": [0.0, 1e-3],
                  "top": {**ACTUATOR, "voltage": VOLTAGE}, "bottom": {**ACTUATOR, "voltage": -VOLTAGE}}],
-    "mesh": {"nx": 8, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+    "mesh": {"nx": 8, "ny": 1}, "boundary": {"encastre": ["x=0"]},
     "outputs": {"points": [{"name": "tip", "at": [0.5, 0.5e-3]}]},
 }
 FIELDS = {"direct": {"plate.vtu"}, "fenicsx": {"plate.vtu"}}
@@ -65,7 +65,7 @@ DYNAMIC = {
     "title": "dynamic, failing initial state", "plate": {"length": 0.3, "width": 0.05},
     "materials": {"steel": {"youngs_modulus": 2e11, "poisson_ratio": 0.3, "density": 7800.0}},
     "laminate": {"base": {"material": "steel", "thickness": 1e-3}},
-    "mesh": {"nx": 4, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+    "mesh": {"nx": 4, "ny": 1}, "boundary": {"encastre": ["x=0"]},
     # a tip load of ~40 EI / L^2 in one load step, 2 Newton iterations, no cut-back: the static solve must fail
     "loads": {"point": [{"at": [0.3, 0.0], "force": [0.0, 0.0, 2000.0], "history": "release"},
                         {"at": [0.3, 0.05], "force": [0.0, 0.0, 2000.0], "history": "release"}]},

@@ -8,11 +8,27 @@ displacement at every sub-point and the derivatives at every sub-cell centre equ
 
 from __future__ import annotations
 
+import base64
+import struct
+import xml.etree.ElementTree as ET
+import zlib
+
+import meshio
 import numpy as np
 import pytest
 
-from formulation.fields import Grid, cover_ids, read_frames, read_vtu, write_grid, write_series
-from formulation.physics.sampling import default_subdivisions, sample_plate
+from formulation.fields import (
+    FieldFormat,
+    Grid,
+    cover_ids,
+    frame_indices,
+    mode_field_data,
+    read_frames,
+    read_vtu,
+    write_grid,
+    write_series,
+)
+from formulation.physics.sampling import default_subdivisions, sample_plate, subdivisions
 from meshes.structured import grid_mesh
 
 XS, YS = [0.0, 0.1, 0.25, 0.3], [0.0, 0.07, 0.2]
@@ -51,7 +67,70 @@ def test_sampled_field_is_exact_for_a_field_in_the_element_span():
 
 
 def test_default_subdivisions():
-    assert [default_subdivisions(e) for e in (1, 625, 2500, 10000, 10**6)] == [8, 8, 4, 2, 2]
+    """About TARGET_SUBCELLS = 4000 sub-cells, 2 to 8 per element edge: sqrt(4000 / E) rounded down."""
+    assert [default_subdivisions(e) for e in (1, 62, 96, 400, 1000, 10**6)] == [8, 8, 6, 3, 2, 2]
+    assert subdivisions(400, 5) == 5 and subdivisions(400, None) == 3
+
+
+def _vtk_zlib_decode(text):
+    """An independent reading of VTK's compressed inline layout: base64(UInt64 header [blocks, block size, last
+    block size, compressed sizes...]) + base64(zlib blocks)."""
+    blocks = struct.unpack("<Q", base64.b64decode(text[:12])[:8])[0]
+    head = 4 * -(-8 * (3 + blocks) // 3)
+    header = struct.unpack(f"<{3 + blocks}Q", base64.b64decode(text[:head]))
+    data, pos, out = base64.b64decode(text[head:]), 0, b""
+    for size in header[3:]:
+        out += zlib.decompress(data[pos:pos + size])
+        pos += size
+    assert len(out) == (blocks - 1) * header[1] + header[2]  # the last block's size as the header says
+    return out
+
+
+def test_compressed_files_decode_independently_and_in_meshio(tmp_path):
+    """zlib blocks (a 3-block array) decoded without formulation.fields, and by meshio; float32 halves the values."""
+    n = 3000  # 3000 x 3 doubles = 72 000 bytes: 3 blocks of 32 768
+    pts = np.column_stack([np.arange(n + 1.0), np.zeros(n + 1), np.zeros(n + 1)])
+    grid = Grid(np.vstack([pts, pts + [0, 1, 0]]), np.array([[i, i + 1, n + 2 + i, n + 1 + i] for i in range(n)]))
+    u = np.sin(np.arange(3.0 * (2 * n + 2))).reshape(-1, 3)
+    write_grid(tmp_path, "z", grid, {"displacement": u})
+    root = ET.parse(tmp_path / "z.vtu").getroot()
+    assert root.get("compressor") == "vtkZLibDataCompressor"
+    el = root.find(".//PointData/DataArray[@Name='displacement']")
+    assert np.array_equal(np.frombuffer(_vtk_zlib_decode(el.text), "<f8").reshape(-1, 3), u)
+    mesh = meshio.read(tmp_path / "z.vtu")
+    assert np.array_equal(mesh.point_data["displacement"], u) and np.array_equal(mesh.cells[0].data, grid.cells)
+    write_grid(tmp_path, "f", grid, {"displacement": u}, fmt=FieldFormat(precision="float32"))
+    back = read_vtu(tmp_path / "f.vtu")[2]["displacement"]
+    assert back.dtype == np.float32 and np.abs(back - u).max() <= 6e-8  # float32's half ulp at 1
+    assert meshio.read(tmp_path / "f.vtu").point_data["displacement"].dtype == np.float32
+
+
+def test_frame_indices_keep_the_first_and_last_and_thin_by_interval():
+    t = np.arange(1001) * 1e-3  # case 4: 1000 steps of 1 ms
+    assert frame_indices(t) == list(range(0, 1001, 10))  # MAX_FRAMES = 101: every 10th
+    assert frame_indices(t[:51]) == list(range(51))
+    assert frame_indices(t[:11], interval=0.0045) == [0, 5, 10]
+    assert frame_indices(t[:12], interval=0.005) == [0, 5, 10, 11]  # the last recorded time always
+
+
+def test_field_files_of_400_elements_and_51_frames_fit_in_30_mb(tmp_path):
+    """The default sampling (3 x 3 per element at 400 elements) and zlib: measured 18.1 MB (the former 8 x 8,
+    uncompressed: 309 MB) for case 4 at 20 x 20 over 50 steps; here the same sizes with a smooth synthetic field."""
+    mesh = grid_mesh(np.linspace(0, 0.6, 21), np.linspace(0, 0.4, 21))
+    sp = sample_plate(mesh.nodes, mesh.elements, subdivisions(len(mesh.elements)))
+    grid = Grid(sp.points, sp.cells, {"element": sp.element, "laminated": np.ones(len(sp.cells)),
+                                      "has_sensor": np.ones(len(sp.cells)), "cover": np.ones(len(sp.cells), dtype=np.int64)})
+    x, y = mesh.nodes[:, 0], mesh.nodes[:, 1]
+    frames = []
+    for k in range(51):
+        r, (rx, ry, *_) = position(x * (1 + 1e-3 * k), y)
+        nodal = np.concatenate([r, rx, ry], axis=1)
+        g = sp.centre_state(nodal)
+        frames.append((1e-3 * k, {"displacement": sp.displacement(nodal), "sensor_voltage": g[:, 2],
+                                  "membrane_strain": g[:, :3], "curvature": g[:, 9:12]}))
+    write_series(tmp_path, "plate", grid, frames)
+    size = sum(f.stat().st_size for f in tmp_path.rglob("*") if f.is_file())
+    assert size <= 30e6, size  # measured 17.4 MB
 
 
 def test_grid_and_series_files_read_back_in_double_precision(tmp_path):
@@ -63,11 +142,17 @@ def test_grid_and_series_files_read_back_in_double_precision(tmp_path):
     assert np.array_equal(points, grid.points) and np.array_equal(cells, grid.cells)
     assert np.array_equal(data["displacement"], u) and np.array_equal(data["v"], [0.1, -0.2]) and fdata["TimeValue"] == 0.0
     assert 'type="Float32"' not in (tmp_path / "one.vtu").read_text()
+    assert write_grid(tmp_path, "raw", grid, {"displacement": u}, fmt=FieldFormat(compress=False)) == ["raw.vtu"]
+    assert "compressor" not in (tmp_path / "raw.vtu").read_text() and np.array_equal(read_vtu(tmp_path / "raw.vtu")[2]["displacement"], u)
     frames = [(0.5, {"displacement": u}), ("mode 2: 81.3 Hz", {"displacement": 2 * u})]
     assert write_series(tmp_path, "modes", grid, frames) == ["modes.pvd", "modes"]
     back = read_frames(tmp_path / "modes.pvd")
     assert [(t, name) for t, name, _ in back] == [(0.5, None), (1.0, "mode 2: 81.3 Hz")]
     assert np.array_equal(back[1][2][2]["displacement"], 2 * u) and back[1][2][3]["label"] == "mode 2: 81.3 Hz"
+    modes = [{"index": 1, "frequency": 12.5, "omega": 78.5}, {"index": 2, "load_factor": -3.0}]
+    write_series(tmp_path, "m", grid, [(1.0, {"displacement": u}), (2.0, {"displacement": u})], field_data=mode_field_data(modes))
+    fd = [f[2][3] for f in read_frames(tmp_path / "m.pvd")]
+    assert (fd[0]["frequency"], fd[0]["omega"], fd[0]["mode"], fd[1]["load_factor"]) == (12.5, 78.5, 1.0, -3.0)
     with pytest.raises(ValueError, match="field 'bad': first axis 5, expected 6 \\(points\\) or 2 \\(cells\\)"):
         write_grid(tmp_path, "bad", grid, {"bad": np.zeros(5)})
 

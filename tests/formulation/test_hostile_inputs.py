@@ -143,7 +143,7 @@ SCENES = [
     ("modes-zero", scene(analysis={"kind": "modal", "modes": 0}), r"analysis\.modes: must be >= 1"),
     ("modes-float", scene(analysis={"kind": "modal", "modes": 2.5}), r"analysis\.modes: must be an integer"),
     ("modes-1e6", scene(analysis={"kind": "buckling", "modes": 1_000_000}), r"analysis\.modes: must be <= 1000"),
-    ("modes-beyond-mesh", scene(analysis={"kind": "modal", "modes": 500}), r"analysis\.modes: 500 modes asked, but the mesh has 54"),
+    ("modes-beyond-mesh", scene(analysis={"kind": "modal", "modes": 500}), r"analysis\.modes: 500 modes asked, but the mesh has 58"),
     ("modes-in-static", scene(analysis={"modes": 3}), r"analysis\.modes: only for kind = \"modal\" or \"buckling\""),
     ("about-unknown", scene(analysis={"kind": "modal", "about": "deformed"}), r"analysis\.about: must be one of"),
     ("electrodes-unknown", scene(analysis={"kind": "modal", "electrodes": "closed"}), r"analysis\.electrodes: must be one of"),

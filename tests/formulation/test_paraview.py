@@ -96,6 +96,7 @@ def test_paraview_reads_warps_and_colours_every_field(probed, kind):
         assert _close(times, [h["t"] for h in result["history"]], 1.0)
     if kind == "modal":
         assert times == [float(m["index"]) for m in result["modes"]]
+        assert {"mode", "frequency", "omega"} <= set(rep["field_data"])  # the mode's frequency, as ParaView lists it
     for fr in rep["frames"]:
         _, _, (points, _, fields, _) = ours[int(np.argmin(np.abs(np.array(times) - fr["time"])))]
         u = fields["displacement"]

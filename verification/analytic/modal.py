@@ -11,6 +11,8 @@
   (Navier, exact).
 - ``LEISSA_CCCC``: clamped square plate, lambda = omega a^2 sqrt(rho_h / D): Leissa, *Vibration of Plates*,
   NASA SP-160 (1969), Table 4.23 (Ritz upper bounds, the first six; independent of Poisson's ratio).
+- ``LEISSA_FFFF``: the completely free square plate at nu = 0.3, the first elastic modes (after the six rigid-body
+  ones): Leissa, *Vibration of Plates*, NASA SP-160 (1969), sec. 4.3.12 (the twisting mode (1, 1) first).
 - ``biaxial_buckling`` / ``uniaxial_buckling``: simply supported square plate, N_cr = 2 pi^2 D / a^2 (equal biaxial
   compression, mode (1, 1)) and 4 pi^2 D / b^2 (uniaxial, Timoshenko & Gere, *Theory of elastic stability*, sec. 9.2).
 - ``euler_column``: P_cr = pi^2 EI / (K L)^2, K = 2 for a cantilever, 1 pinned-pinned, 1/2 clamped-clamped.
@@ -29,6 +31,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 LEISSA_CCCC = (35.992, 73.413, 73.413, 108.27, 131.64, 132.24)
+LEISSA_FFFF = (13.468, 19.596, 24.270)
 
 
 def _end_rows(kind, x, s1, s2, tau, length):

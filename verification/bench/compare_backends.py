@@ -23,12 +23,12 @@ import tempfile
 
 import numpy as np
 
+from formulation.api import Simulation
 from formulation.fenicsx import fem_compat as fc
 from formulation.fenicsx.problem import PlateProblem
-from formulation.fenicsx.run import run_fenicsx
 from formulation.physics.scene import load_scene
 from verification.bench import best_of, header, write_json
-from verification.direct.run import run_direct
+from verification.solving import point_paths
 
 CASES = (("case1", "verification/paper/scenes/case1.toml"), ("case3b", "verification/paper/scenes/case3b.toml"))
 CASE4 = "verification/paper/scenes/case4.toml"
@@ -42,22 +42,26 @@ def compile_times(form, cache_dir):
     return problem.jit_seconds["residual"], problem.jit_seconds["tangent"]
 
 
-def agreement(rd, rf):
-    """Largest relative difference of output-point displacements (all steps) and sensor voltages."""
-    disp = max(np.linalg.norm(np.subtract(pf["displacement"], pd["displacement"])) / np.linalg.norm(pd["displacement"])
-               for sd, sf in zip(rd["steps"], rf["steps"], strict=True)
-               for pd, pf in zip(sd["points"], sf["points"], strict=True))
-    volt = max((np.abs(np.subtract(rf["sensor_voltages"][k]["voltages"], v["voltages"])).max() / np.abs(v["voltages"]).max()
-                for k, v in rd["sensor_voltages"].items()), default=None)
+def solve(scene, backend):
+    """One Simulation of the scene built and solved (no progress output): its Solution."""
+    return Simulation(scene, backend, progress=False).solve(raise_on_failure=False)
+
+
+def agreement(sd, sf):
+    """Largest relative difference of output-point displacements (all steps) and sensor voltages of two Solutions."""
+    D, F = point_paths(sd), point_paths(sf)
+    disp = float(np.max(np.linalg.norm(F - D, axis=-1) / np.linalg.norm(D, axis=-1)))
+    volt = max((np.abs(sf.sensor_voltages[k] - v).max() / np.abs(v).max() for k, v in sd.sensor_voltages.items()), default=None)
     return disp, volt
 
 
 def compare(name, scene, repeat):
     """Both back ends on one scene: the static solve's wall time (``timing.total`` of the fastest of
     ``repeat`` runs; the whole call, model and set-up included, as ``*_call``), agreement, Newton iterations."""
-    t_d, (rd, okd), _ = best_of(lambda: run_direct(scene, progress=False), repeat)
-    t_f, (rf, okf), _ = best_of(lambda: run_fenicsx(scene, progress=False), repeat)
-    du, dv = agreement(rd, rf)
+    t_d, sd, _ = best_of(lambda: solve(scene, "direct"), repeat)
+    t_f, sf, _ = best_of(lambda: solve(scene, "fenicsx"), repeat)
+    (rd, okd), (rf, okf) = (sd.result, sd.converged), (sf.result, sf.converged)
+    du, dv = agreement(sd, sf)
     return {"case": name, "form": scene.analysis.curvature, "elements": rd["mesh"]["elements"], "steps": len(rf["steps"]),
             "newton": sum(rf["solver"]["newton_iterations"]),
             "same_newton": rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"],
@@ -68,14 +72,19 @@ def compare(name, scene, repeat):
             "ok": okd and okf}
 
 
-def history_difference(rd, rf):
+def history_arrays(solution):
+    """(output-point displacements, sensor voltages) over the recorded times of a dynamic Solution:
+    (times, 3 points) and (times, electrodes)."""
+    h = solution.history
+    u = np.array([h[f"{p.name}_u{c}"] for p in solution.scene.outputs for c in "xyz"]).T
+    v = np.array([h[k] for k in h if k.startswith("V[")]).T
+    return u, v
+
+
+def history_difference(sd, sf):
     """Largest difference of the output-point displacements over the recorded times, relative to the
     largest displacement, and of the sensor voltages relative to the largest voltage."""
-    def arrays(r):
-        u = np.array([[p["displacement"] for p in h["points"]] for h in r["history"]])
-        v = np.array([np.concatenate([s["voltages"] for s in h["sensor_voltages"].values()] or [np.zeros(0)]) for h in r["history"]])
-        return u, v
-    (ud, vd), (uf, vf) = arrays(rd), arrays(rf)
+    (ud, vd), (uf, vf) = history_arrays(sd), history_arrays(sf)
     du = float(np.abs(uf - ud).max() / np.abs(ud).max())
     dv = float(np.abs(vf - vd).max() / np.abs(vd).max()) if vd.size else None
     return du, dv
@@ -84,9 +93,10 @@ def history_difference(rd, rf):
 def compare_dynamic(end_time, repeat):
     """Case 4 (dynamics) in both back ends: the time loop's wall time, Newton iterations, agreement."""
     scene = load_scene(CASE4, {"analysis": {"end_time": end_time}})
-    _, (rd, okd), _ = best_of(lambda: run_direct(scene, progress=False), repeat)
-    _, (rf, okf), _ = best_of(lambda: run_fenicsx(scene, progress=False), repeat)
-    du, dv = history_difference(rd, rf)
+    _, sd, _ = best_of(lambda: solve(scene, "direct"), repeat)
+    _, sf, _ = best_of(lambda: solve(scene, "fenicsx"), repeat)
+    (rd, okd), (rf, okf) = (sd.result, sd.converged), (sf.result, sf.converged)
+    du, dv = history_difference(sd, sf)
     return {"case": "case4", "form": scene.analysis.curvature, "elements": rd["mesh"]["elements"],
             "steps": rd["solver"]["time_steps"], "newton": sum(rf["solver"]["newton_iterations"]),
             "same_newton": rd["solver"]["newton_iterations"] == rf["solver"]["newton_iterations"],
@@ -125,8 +135,8 @@ def main(argv=None):
                 print(f"  {form:10s} cold {cold[0]:6.1f} / {cold[1]:6.1f}    warm {warm[0]:6.2f} / {warm[1]:6.2f}", flush=True)
     for form in forms:  # warm-up
         tiny = load_scene("verification/paper/scenes/case1.toml", {"mesh": {"nx": 2}, "analysis": {"curvature": form, "load_steps": 1}})
-        run_direct(tiny, progress=False)
-        run_fenicsx(tiny, progress=False)
+        solve(tiny, "direct")
+        solve(tiny, "fenicsx")
     print(f"static solves, wall seconds (best of {args.repeat}; same mesh, Gauss rule and load steps):")
     print(f"  {'case':7s} {'form':10s} {'elements':>8s} {'steps':>5s} {'newton':>6s} {'factor':>6s} {'direct':>8s} {'fenicsx':>8s} "
           f"{'ratio':>6s} {'fx set-up':>9s} {'max rel diff u':>14s} {'V':>9s}")

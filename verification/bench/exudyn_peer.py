@@ -28,12 +28,11 @@ def scene_of(nx, ny, load_steps):
 
 
 def direct_tip(scene):
-    from verification.direct.run import run_direct
+    """(tip displacement (3,), Newton iterations) of the direct back end."""
+    from verification.solving import newton_iterations, timed_solve
 
-    result, ok = run_direct(scene, progress=False)
-    if not ok:
-        raise RuntimeError("direct back end: static solve failed")
-    return np.array(result["steps"][-1]["points"][0]["displacement"]), sum(result["solver"]["newton_iterations"])
+    sol, _ = timed_solve(scene)
+    return sol.points["tip"], newton_iterations(sol)
 
 
 def main(argv=None):

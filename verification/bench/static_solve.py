@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from verification.bench import fitted_exponent, header, peak_rss_mb, write_json
+from verification.solving import point_paths
 
 SCENE = "verification/paper/scenes/case3b.toml"
 
@@ -43,19 +44,20 @@ def scene_of(nx, ny, load_steps=None):
     return load_scene(SCENE, over)
 
 
-def warm_up(backend):
-    """A 6 x 2 solve first: Numba compilation / loading the forms from the JIT cache stay out of the figures."""
-    tiny = scene_of(6, 2, 1)
-    if backend == "direct":
-        from verification.direct.run import run_direct
+def simulation(scene, backend, **options):
+    """A Simulation of the scene without progress output (the fenicsx one on every rank of MPI.COMM_WORLD)."""
+    from formulation.api import Simulation
 
-        run_direct(tiny, progress=False)
-    else:
+    if backend != "direct":
         from mpi4py import MPI
 
-        from formulation.fenicsx.run import run_fenicsx
+        options["comm"] = MPI.COMM_WORLD
+    return Simulation(scene, backend, progress=False, **options)
 
-        run_fenicsx(tiny, progress=False, comm=MPI.COMM_WORLD)
+
+def warm_up(backend):
+    """A 6 x 2 solve first: Numba compilation / loading the forms from the JIT cache stay out of the figures."""
+    simulation(scene_of(6, 2, 1), backend).solve(raise_on_failure=False)
 
 
 def full_newton():
@@ -80,30 +82,26 @@ def worker(args):
     t0 = time.perf_counter()
     if args.worker == "direct":
         from verification.direct.model import build_model
-        from verification.direct.run import run_direct
 
         build_model(scene)  # time of the model alone (also the first part of every FEniCSx rank's set-up)
         t_model = time.perf_counter() - t0
         t0 = time.perf_counter()
-        result, ok = run_direct(scene, progress=False)
+        sol = simulation(scene, "direct").solve(raise_on_failure=False)
         ranks, rss = 1, [peak_rss_mb()]
-        solve = result["timing"]["total"]
         setup = 0.0
     else:
-        from mpi4py import MPI
-
-        from formulation.fenicsx.run import parse_petsc_options, run_fenicsx
-
-        comm = MPI.COMM_WORLD
         t_model = 0.0  # FEniCSx builds its own problem from the scene (in its set-up time)
-        result, ok = run_fenicsx(scene, out=args.fields, progress=False, comm=comm,
-                                 petsc_options=parse_petsc_options(args.petsc_options))
-        ranks, rss = comm.size, comm.gather(peak_rss_mb())
-        solve, setup = result["timing"]["total"], result["timing"]["setup"]
-        if comm.rank != 0:
+        sim = simulation(scene, "fenicsx", petsc_options=args.petsc_options)
+        sol = sim.solve(raise_on_failure=False)
+        if args.fields:
+            sol.write(args.fields)
+        ranks, rss = sim.comm.size, sim.comm.gather(peak_rss_mb())
+        setup = sol.timing["setup"]
+        if sim.rank != 0:
             return
     wall = time.perf_counter() - t0
-    disp = [[p["displacement"] for p in s["points"]] for s in result["steps"]]
+    result, ok, solve = sol.result, sol.converged, sol.timing["total"]
+    disp = point_paths(sol).tolist()
     out = {"backend": args.worker, "grid": [nx, ny], "elements": nx * ny, "ok": ok, "ranks": ranks,
            "wall": wall, "solve": solve, "setup": setup, "model_build": t_model, "peak_rss_mb": rss,
            "newton_iterations": result["solver"]["newton_iterations"], "factorizations": result["solver"].get("factorizations"),

@@ -14,7 +14,6 @@ static solver's, where PETSc has it, else SuperLU).
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
 
@@ -23,6 +22,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from formulation.algorithms.generalized_alpha import DynamicError, DynamicRun, integrate
+from formulation.physics.dofnames import NODAL_SIZE, kind_names, nodal_index
+from formulation.progress import reporter
 from verification.direct.model import System, build_model, element_energies, element_mass
 from verification.direct.static import MumpsLDLT, mumps_available
 
@@ -175,6 +176,14 @@ class DirectDynamics:
         a[: self.nf] = spla.spsolve(self.M[: self.nf, : self.nf].tocsc(), rhs[: self.nf])
         return a
 
+    def initial_velocity(self):
+        """v at t = 0: the scene's initial_velocity on the free r coordinates (u_x, u_y, u_z), 0 elsewhere."""
+        v = np.zeros(self.system.size)
+        kind = self.system.free % NODAL_SIZE  # the nodal coordinate of each free unknown (formulation.physics.dofnames)
+        for c, name in enumerate(kind_names("r")):
+            v[: self.nf][kind == nodal_index(name)] = self.system.model.scene.analysis.initial_velocity[c]
+        return v
+
     def force_values(self, t):
         return np.concatenate([self.loads.forces(t)[self.system.free], np.zeros(self.num_phi)])
 
@@ -182,17 +191,17 @@ class DirectDynamics:
         return {"t": t, "u": u.copy(), **energies(self.system, self.loads, u, v, self.M_product, t)}
 
 
-def solve_dynamic(scene, model=None, progress=True, stream=sys.stderr, initial_state=None):
+def solve_dynamic(scene, model=None, progress=True, stream=None, initial_state=None):
     """Integrate a dynamic scene; raises DynamicError (with the partial result) on failure."""
     t_start = time.perf_counter()
     model = model or build_model(scene)
     system = System(model, reduced=True)
     res = DynamicResult(system=system)
-    log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
+    report = reporter(progress, stream=stream)  # formulation.progress
     backend = DirectDynamics(scene, model, system)
     u0 = system.initial() if initial_state is None else initial_state
     try:
-        integrate(backend, scene.analysis, res, u0, log)
+        integrate(backend, scene.analysis, res, u0, report)
     finally:
         res.timing["total"] = time.perf_counter() - t_start
     return res

@@ -15,8 +15,8 @@ Follower pressure p along the current normal, work p (r_x x r_y).dr per unit ref
     R_(a i) -= int_e p N_a n_i dA,                          n = r_x x r_y
     K_(a i)(b j) -= int_e p N_a (N_b,y [r_x]x - N_b,x [r_y]x)_ij dA    ([a]x v = a x v)
 
-not symmetric.  Supports ([[boundary.fix]], symmetry planes): the fixed coordinates of every node on
-the edge (or the node at ``at``), prescribed ones at q0 + lam d.
+not symmetric.  Supports (encastre, clamped, pinned, [[boundary.fix]], symmetry planes): the fixed
+coordinates of every node on the edge (or the node at ``at``), prescribed ones at q0 + lam d.
 """
 
 from __future__ import annotations
@@ -27,8 +27,12 @@ from formulation.physics import shape
 from formulation.physics.dofnames import NODAL_DOFS, kind_names, nodal_dofs
 from formulation.physics.scene import SYMMETRY_DOFS
 
-#: the nodal coordinates a clamped and a pinned edge fix: all of them; r
-CLAMPED, PINNED = NODAL_DOFS, kind_names("r")
+#: the nodal coordinates an encastre edge fixes: all of them
+ENCASTRE = NODAL_DOFS
+#: those a clamped and a pinned edge fix, by the axis the edge is normal to (x = 0, L: "x"; y = 0, W: "y"):
+#: r and its derivative along the edge (r_y on x = const, r_x on y = const), a clamp also w's normal slope
+CLAMPED = {"x": kind_names("r", "r_y") + ("u_z,x",), "y": kind_names("r", "r_x") + ("u_z,y",)}
+PINNED = {"x": kind_names("r", "r_y"), "y": kind_names("r", "r_x")}
 
 
 def element_pressures(mesh, pressure_loads, follower):
@@ -125,13 +129,15 @@ def follower_kernels(model, qe, p, tangent=True):
 
 
 def supported_coordinates(scene, mesh):
-    """(fixed q DOFs sorted, {q DOF: prescribed displacement at full load}) of clamped, pinned, symmetry and
-    fixed supports."""
+    """(fixed q DOFs sorted, {q DOF: prescribed displacement at full load}) of encastre, clamped, pinned, symmetry
+    and fixed supports."""
     fixed, prescribed = [], {}
+    for edge in scene.encastre:
+        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), ENCASTRE).ravel())
     for edge in scene.clamped:
-        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), CLAMPED).ravel())
+        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), CLAMPED[edge[0]]).ravel())
     for edge in scene.pinned:
-        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), PINNED).ravel())
+        fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), PINNED[edge[0]]).ravel())
     for edge in scene.symmetry:
         fixed.append(nodal_dofs(mesh.nodes_on_edge(edge, scene.length, scene.width), SYMMETRY_DOFS[edge[0]]).ravel())
     for fx in scene.fixes:

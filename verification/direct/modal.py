@@ -36,7 +36,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from formulation.algorithms.eigen import buckling_entries, difference_step, frequency_entries
+from formulation.algorithms.eigen import buckling_entries, difference_step, frequency_entries, modal_shift
 from formulation.physics.dofnames import NODAL_SIZE, kind_names, nodal_indices
 from verification.direct.model import element_mass
 
@@ -98,10 +98,11 @@ def modal(system, u, lam, electrodes, modes):
     Kc, G = condensation(K, system.nf, electrodes)
     M = mass_on_free(system)
     t1 = time.perf_counter()
-    w2, X = lowest_pairs(Kc, M, modes, sigma=0.0)
+    sigma = modal_shift(system.model.scene.supported, abs(Kc.diagonal()).max(), M.diagonal().max())  # < 0: a free plate
+    w2, X = lowest_pairs(Kc, M, modes, sigma=sigma)
     order = np.argsort(w2)
     shapes = [normalised(system, X[:, i], G) for i in order]
-    eigen = {"method": "scipy eigsh shift-invert (sigma = 0), voltages condensed", "requested": modes, "converged": len(w2)}
+    eigen = {"method": f"scipy eigsh shift-invert (sigma = {sigma:.3g}), voltages condensed", "requested": modes, "converged": len(w2)}
     timing = {"assembly": t1 - t0, "linear_solve": time.perf_counter() - t1}
     return frequency_entries(w2[order], modes), shapes, eigen, timing
 

@@ -8,9 +8,10 @@ assembly (:class:`Assembler`).
 Unknowns: 9 coordinates per node, [r, r_x, r_y] (global DOF 9*node + 3*kind + component, named in
 :mod:`formulation.physics.dofnames`), and one voltage per sensor electrode.  The total potential (electric enthalpy minus external work)
 
-    Pi(q, phi) = sum_e int_e [psi(eps_m, kappa; phi) - 1/2 sum_k permittivity_k E3_k^2 h_k] dA - F.q
+    Pi(q, phi) = sum_e int_e [psi(eps_m, kappa; phi) - 1/2 sum_k permittivity_k E3_k^2 h_k] dA - F.q - |M| theta
 
-is stationary at equilibrium: dPi/dq = 0 (forces) and dPi/dphi_s = 0 (open-circuit sensors).
+is stationary at equilibrium: dPi/dq = 0 (forces) and dPi/dphi_s = 0 (open-circuit sensors); the last term is
+the dead moments' (:mod:`verification.direct.moments`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from meshes import element_patches, mesh_for_scene
 from verification.direct import kernels_numba
 from verification.direct.kinematics import epsilon_m, kappa, kappa_hessian, psi
 from verification.direct.loads import dead_load_groups, element_pressures, follower_kernels, supported_coordinates
+from verification.direct.moments import Moments
 
 DERIVS = ("x", "y", "xx", "yy", "xy")  # the blocks of g, in order
 
@@ -71,6 +73,7 @@ class Model:
     load_groups: dict = field(default_factory=dict)
     prescribed: dict = field(default_factory=dict)  # fixed q DOF -> prescribed displacement at full load
     follower_groups: dict = field(default_factory=dict)  # history -> (E,) follower pressure at full load
+    moments: object = None  # verification.direct.moments.Moments: the dead moments at full load (statics)
 
     @property
     def p_follow(self):
@@ -198,6 +201,7 @@ def build_model(scene, mesh=None, form=None, quadrature=None):
     for h, F in dead_load_groups(scene, model).items():  # pressures, gravity, line loads (verification.direct.loads)
         model.f_ext += F
         load_groups[h] = load_groups.get(h, 0.0) + F
+    model.moments = Moments(scene, model)
     return model
 
 
@@ -390,6 +394,8 @@ class System:
         """Pi(u) at load factor lam, or with actuator resultants ``act`` and full nodal forces ``f_ext``."""
         qe, phie = self.element_state(u)
         e = element_energies(self.model, qe, phie, lam, act=act)[0]
+        if self.model.moments is not None and self.model.moments.count:
+            e = e + self.model.moments.kernels(qe, lam, len(e))[0]
         q, _ = self.split(u)
         return e.sum() - (lam * self.model.f_ext if f_ext is None else f_ext) @ q
 
@@ -409,11 +415,21 @@ class System:
             fe[:, :36] += ff
             if tangent:
                 Ke[:, :36, :36] += Kf
+        if self.model.moments is not None and self.model.moments.count:  # -lam |M| theta (statics)
+            em, fm, Km = self.model.moments.kernels(qe, lam, len(e))
+            e, fe[:, :36] = e + em, fe[:, :36] + fm
+            if tangent:
+                Ke[:, :36, :36] += Km
         f = lam * self.model.f_ext if f_ext is None else f_ext
         R = self.assembler.vector(fe)
         R[: self.nf] -= f[self.free]
         q, _ = self.split(u)
         return R, (self.assembler.matrix(Ke) if tangent else None), e.sum() - f @ q
+
+    def accept(self, u):
+        """A converged state: the dead moments keep its angles as their branch (verification.direct.moments)."""
+        if self.model.moments is not None:
+            self.model.moments.accept(self.element_state(u)[0])
 
     def matrix(self, Ke):
         """Assemble element matrices (E, 36, 36) of the coordinates (e.g. the mass) on this numbering."""

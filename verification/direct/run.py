@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from formulation.fields import write_grid, write_series
+from formulation.fields import FieldFormat, frame_indices, mode_field_data, write_grid, write_series
 from formulation.physics.scene import check_mode_count
 from formulation.results import (
     Outcome,
@@ -45,8 +45,8 @@ def result_of(scene, res):
 def write_fields(out_dir, res):
     """plate.vtu of the last converged state on the sampled grid (verification.direct.post.state_fields)."""
     system, model = res.system, res.system.model
-    sp, grid = field_grid(model)
-    write_grid(out_dir, "plate", grid, state_fields(model, sp, *system.split(res.u)))
+    sp, grid = field_grid(model, model.scene.field_output.subdivisions)
+    write_grid(out_dir, "plate", grid, state_fields(model, sp, *system.split(res.u)), fmt=FieldFormat.of(model.scene))
 
 
 def dynamic_result_of(scene, res):
@@ -61,16 +61,20 @@ def dynamic_result_of(scene, res):
 
 
 def write_dynamic_fields(out_dir, res):
-    """plate.pvd + plate/: one grid per recorded time, the fields of write_fields."""
+    """plate.pvd + plate/: one grid per kept recorded time (formulation.fields.frame_indices), the fields of write_fields."""
     system, model = res.system, res.system.model
-    sp, grid = field_grid(model)
-    write_series(out_dir, "plate", grid, [(rec["t"], state_fields(model, sp, *system.split(rec["u"]))) for rec in res.records])
+    sp, grid = field_grid(model, model.scene.field_output.subdivisions)
+    kept = [res.records[k] for k in frame_indices([rec["t"] for rec in res.records], model.scene.field_output.interval)]
+    write_series(out_dir, "plate", grid, [(rec["t"], state_fields(model, sp, *system.split(rec["u"]))) for rec in kept],
+                 FieldFormat.of(model.scene))
 
 
-def write_mode_fields(out_dir, model, shapes):
-    """modes.pvd + modes/: one grid per mode (time value = mode number), verification.direct.post.mode_fields."""
-    sp, grid = field_grid(model)
-    write_series(out_dir, "modes", grid, [(float(k + 1), mode_fields(model, sp, dq, phi)) for k, (dq, phi) in enumerate(shapes)])
+def write_mode_fields(out_dir, model, shapes, modes):
+    """modes.pvd + modes/: one grid per mode (time value = mode number), verification.direct.post.mode_fields, its
+    frequency or load factor as field data (result.json's ``modes``)."""
+    sp, grid = field_grid(model, model.scene.field_output.subdivisions)
+    write_series(out_dir, "modes", grid, [(float(k + 1), mode_fields(model, sp, dq, phi)) for k, (dq, phi) in enumerate(shapes)],
+                 FieldFormat.of(model.scene), mode_field_data(modes))
 
 
 def run_direct(scene, out=None, progress=True, form=None):
@@ -134,7 +138,7 @@ class DirectSession:
         kind = self.scene.analysis.kind
         if kind in ("modal", "buckling"):
             result, ok, state = _run_eigen(self.scene, self.model, progress)
-            write = (lambda d: write_mode_fields(d, self.model, state.shapes)) if state.shapes else None
+            write = (lambda d: write_mode_fields(d, self.model, state.shapes, result["modes"])) if state.shapes else None
             return self._outcome(result, ok, write, None, state)
         if kind == "dynamic":
             result, ok, res = _run_dynamic(self.scene, self.model, progress)

@@ -11,7 +11,6 @@ formulation.algorithms.stepping.TangentReuse says so (modified Newton).
 from __future__ import annotations
 
 import functools
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -23,6 +22,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from formulation.algorithms import linesearch
 from formulation.algorithms.newton import StopTest, roundoff_floor
 from formulation.algorithms.stepping import LoadSteppingRun, SolveError, TangentReuse, step_loads
+from formulation.progress import reporter
 from verification.direct.model import System, build_model
 
 __all__ = ["LinearSolver", "MumpsLDLT", "SolveError", "StaticResult", "newton", "solve_static", "tangent_floor"]
@@ -266,7 +266,7 @@ def _step_length(system, u, du, lam, pi0, slope, timing):
     return alpha
 
 
-def solve_static(scene, model=None, progress=True, stream=sys.stderr, modified_newton=True):
+def solve_static(scene, model=None, progress=True, stream=None, modified_newton=True):
     """Solve a static scene with the direct back end (the shared load stepping,
     formulation.algorithms.stepping; ``modified_newton=False``: a factorization every iteration);
     raises SolveError on failure."""
@@ -278,15 +278,21 @@ def solve_static(scene, model=None, progress=True, stream=sys.stderr, modified_n
     linear = LinearSolver(symmetric=not scene.has_follower)
     stop = StopTest(settings.tolerance)
     reuse = TangentReuse(enabled=modified_newton)
-    log = (lambda msg: print(msg, file=stream, flush=True)) if progress else None
+    report = reporter(progress, stream=stream)  # formulation.progress
+    log = report.newton_log
 
     def solve_at(guess, lam):
         system.prescribe(lam)  # prescribed support displacements at lam d
         return newton(system, guess, lam, settings, res.timing, stop, log, linear, res, reuse)
 
+    def on_step(lam, u, its, rnorm):
+        res.states.append((lam, u.copy()))
+        system.accept(u)  # the moments' angle branch
+
+    if model.moments is not None:
+        model.moments.reset()
     try:
-        step_loads(solve_at, system.initial(), settings.load_steps, settings.max_cutbacks, res, stop,
-                   on_step=lambda lam, u, its, rnorm: res.states.append((lam, u.copy())), log=log,
+        step_loads(solve_at, system.initial(), settings.load_steps, settings.max_cutbacks, res, stop, on_step=on_step, progress=report,
                    adaptive=settings.load_stepping == "adaptive")
     finally:
         res.timing["total"] = time.perf_counter() - t_start

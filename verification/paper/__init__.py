@@ -7,6 +7,10 @@
     case3c  segmented patches at 500 V, the deformed plate (Fig. 12)
     case4   dynamics under a corner force, sensor voltages (Figs. 13-14)
 
+The cases run the product, the FEniCSx back end (:data:`PRODUCT`); each number they report has the direct
+back end's value of the same scene beside it, the cross-check (:data:`CROSS_CHECK`, :func:`with_cross_check`:
+both and their largest relative difference, expected at round-off).
+
 Each runs as ``python -m verification.paper.caseN [--out DIR]``; the figures share
 :mod:`verification.paper.plotting`, the figure cases 2, 3b and 3c their command line
 (:func:`figure_main`).
@@ -15,28 +19,39 @@ Each runs as ``python -m verification.paper.caseN [--out DIR]``; the figures sha
 import argparse
 from pathlib import Path
 
-import numpy as np
-
+from formulation.api import Simulation
 from formulation.results import write_json
-from verification.direct.run import run_direct
+from verification.solving import relative_difference, timed_solve
 
 #: the paper's scene files, each with its assumptions written beside the numbers they affect
 SCENES = Path(__file__).parent / "scenes"
 
-
-def solve(scene):
-    """The direct back end's result dict of a scene (no progress output); RuntimeError if it fails."""
-    result, ok = run_direct(scene, progress=False)
-    if not ok:
-        raise RuntimeError(f"{scene.title}: {result['solver']['message']}")
-    return result
+#: the back end whose numbers the cases report, and the one that cross-checks them
+PRODUCT, CROSS_CHECK = "fenicsx", "direct"
 
 
-def load_curve(result, point=0, component=2):
-    """(load factors, displacement component of output point ``point``) over the converged load steps."""
-    lam = np.array([s["load_factor"] for s in result["steps"]])
-    u = np.array([s["points"][point]["displacement"][component] for s in result["steps"]])
-    return lam, u
+def solve(scene, backend=PRODUCT):
+    """The Solution of a scene (no progress output), the product's unless ``backend`` says otherwise;
+    RuntimeError if it fails."""
+    return timed_solve(scene, backend)[0]
+
+
+def simulations(scene):
+    """{back end: Simulation} of one scene, the product first, then the cross-check (set both alike)."""
+    return {backend: Simulation(scene, backend, progress=False) for backend in (PRODUCT, CROSS_CHECK)}
+
+
+def with_cross_check(numbers, reference):
+    """The product's ``numbers`` (a dict of numbers and lists) with the cross-check's values of the same keys
+    beside them: {**numbers, "direct": reference, "difference": {key: max |product - direct| / max |direct|}}."""
+    difference = {key: relative_difference(numbers[key], value) for key, value in reference.items()}
+    return {**numbers, CROSS_CHECK: reference, "difference": difference}
+
+
+def cross_check_line(data, names):
+    """One line of a case's table: the largest relative difference of each quantity from the cross-check."""
+    parts = [f"{name} {data['difference'][key]:.1e}" for key, name in names.items()]
+    return f"cross-check, {PRODUCT} against the {CROSS_CHECK} back end (largest relative difference): " + ", ".join(parts)
 
 
 def mesh_arg(text):

@@ -2,20 +2,21 @@
 
     python -m verification.paper.case1 [--meshes 48 | 1-48 | 1,2,4,8] [--forms exact,simplified,linear] [--out DIR]
 
-Prints a table (elements, form, tip deflection, error against ABAQUS -0.2868 m, wall time,
-Newton iterations) and writes DIR/case1.json, DIR/case1.md and DIR/case1.png (Fig. 4 counterpart).
+Prints a table (elements, form, the product's tip deflection, its error against ABAQUS -0.2868 m, the
+direct back end's tip deflection and the relative difference (the cross-check), wall times, Newton
+iterations) and writes DIR/case1.json, DIR/case1.md and DIR/case1.png (Fig. 4 counterpart).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from formulation.physics.scene import load_scene
 from formulation.results import write_json
-from verification.direct.run import run_direct
+from verification.paper import CROSS_CHECK, PRODUCT, cross_check_line, with_cross_check
 from verification.paper.plotting import axes, save
+from verification.solving import newton_iterations, timed_solve
 
 SCENE = Path(__file__).parent / "scenes" / "case1.toml"
 ABAQUS_TIP = -0.2868  # m, paper sec. 3.1 (ABAQUS, mesh size 0.005 m)
@@ -23,34 +24,36 @@ PAPER_TIME = {"exact": 67.54, "simplified": 65.23}  # s at 48 elements, the pape
 FORMS = ("exact", "simplified", "linear")
 
 
-def tip_deflection(form, nx, scene_path=SCENE):
-    """Transverse tip displacement (m), wall time (s) and Newton iterations of one run."""
+def tip_deflection(form, nx, backend=PRODUCT, scene_path=SCENE):
+    """Transverse tip displacement (m), wall time (s) and Newton iterations of one run (the product's unless
+    ``backend`` says otherwise)."""
     scene = load_scene(scene_path, {"mesh": {"nx": nx}, "analysis": {"curvature": form}})
-    t0 = time.perf_counter()
-    result, ok = run_direct(scene, progress=False)
-    wall = time.perf_counter() - t0
-    if not ok:
-        raise RuntimeError(f"case 1, {form}, {nx} elements: {result['solver']['message']}")
-    uz = result["steps"][-1]["points"][0]["displacement"][2]
-    return uz, wall, sum(result["solver"]["newton_iterations"])
+    solution, wall = timed_solve(scene, backend)
+    return solution.points["tip"][2], wall, newton_iterations(solution)
+
+
+def run(form, nx):
+    """One row: the product's tip deflection and its error against ABAQUS, the direct back end's beside it."""
+    uz, wall, its = tip_deflection(form, nx)
+    ref, ref_wall, ref_its = tip_deflection(form, nx, CROSS_CHECK)
+    row = {"form": form, "elements": nx, "tip_uz": uz, "error_vs_abaqus": (uz - ABAQUS_TIP) / ABAQUS_TIP,
+           "wall_s": wall, "newton_iterations": its}
+    return {**with_cross_check(row, {"tip_uz": ref}), f"{CROSS_CHECK}_wall_s": ref_wall, f"{CROSS_CHECK}_newton_iterations": ref_its}
 
 
 def convergence(meshes, forms=FORMS):
-    rows = []
-    for form in forms:
-        for nx in meshes:
-            uz, wall, its = tip_deflection(form, nx)
-            rows.append({"form": form, "elements": nx, "tip_uz": uz, "error_vs_abaqus": (uz - ABAQUS_TIP) / ABAQUS_TIP,
-                         "wall_s": wall, "newton_iterations": its})
-    return rows
+    return [run(form, nx) for form in forms for nx in meshes]
 
 
 def table(rows):
-    lines = ["| elements | curvature | tip u_z (m) | error vs ABAQUS | wall (s) | Newton its |", "|---:|---|---:|---:|---:|---:|"]
+    lines = [f"| elements | curvature | tip u_z (m) | error vs ABAQUS | {CROSS_CHECK} tip u_z (m) | vs {CROSS_CHECK} | wall (s) "
+             f"{PRODUCT} / {CROSS_CHECK} | Newton its |", "|---:|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {r['elements']} | {r['form']} | {r['tip_uz']:.5f} | {100 * r['error_vs_abaqus']:+.2f}% | "
-                     f"{r['wall_s']:.2f} | {r['newton_iterations']} |")
-    return lines
+                     f"{r[CROSS_CHECK]['tip_uz']:.5f} | {r['difference']['tip_uz']:.1e} | "
+                     f"{r['wall_s']:.2f} / {r[f'{CROSS_CHECK}_wall_s']:.2f} | {r['newton_iterations']} |")
+    worst = max(rows, key=lambda r: r["difference"]["tip_uz"])
+    return lines + ["", cross_check_line(worst, {"tip_uz": "tip u_z"})]
 
 
 def plot(rows, path):

@@ -12,8 +12,9 @@ Assumptions (``scenes/case2.toml``, where the paper is silent): the force acts a
 short-circuited actuator (0 V) and the bottom one an open-circuit sensor (the paper's element);
 6 x 4 elements, 5 x 5 Gauss points.
 
-What is computed (direct back end): the two force-deflection curves, their relative gap
-(linear - exact) / exact at each force, the force at which the gap first reaches 1 %
+What is computed (the FEniCSx product, one Simulation per back end set to each curvature form, the
+direct back end's curves beside it as the cross-check): the two force-deflection curves, their
+relative gap (linear - exact) / exact at each force, the force at which the gap first reaches 1 %
 (interpolated between load steps) and the sensor voltages at the full force.  The gap is 0.22 %
 at 10 N and 1.9 % at 30 N: it reaches 1 % near 22 N, not the paper's 30 N (README).
 Prints the curves; with ``--out`` writes DIR/fig7_case2.png and DIR/case2.json.
@@ -24,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from formulation.physics.scene import load_scene
-from verification.paper import SCENES, figure_main, load_curve, solve
+from verification.paper import SCENES, cross_check_line, figure_main, simulations, with_cross_check
 from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case2.toml"
@@ -57,22 +58,27 @@ def crossing(x, y, level):
     return None
 
 
+def curve(solution):
+    """The force-deflection curve of a solve: {"force_N", "uz_m", "sensor_voltages_V"}, the forces of the
+    converged load steps, the corner's u_z (m) and the last step's sensor voltages (V, one per element)."""
+    lam, uz = solution.load_curve("corner")
+    volts = [float(v) for layer in solution.sensor_voltages.values() for v in layer]
+    return {"force_N": (-solution.scene.point_loads[0].force[2] * lam).tolist(), "uz_m": uz.tolist(), "sensor_voltages_V": volts}
+
+
 def run(force=None, load_steps=None, mesh=None, forms=FORMS):
     """The force-deflection curve of each form and, with both forms, their gap.
 
-    Returns {form: {"force_N", "uz_m", "sensor_voltages_V"}, "gap": {"force_N", "exact_uz_m",
-    "linear_uz_m", "relative"}, "one_percent_force_N"}: forces of the converged load steps, the corner's u_z (m), the last
-    step's sensor voltages (V, one per element), and the gap (linear - exact) / exact at the
-    forces both runs reached (cut-backs may add steps to one of them).
+    Returns {form: {"force_N", "uz_m", "sensor_voltages_V", "direct": {"uz_m", "sensor_voltages_V"}, "difference"},
+    "gap": {"force_N", "exact_uz_m", "linear_uz_m", "relative"}, "one_percent_force_N"}: each form's curve (:func:`curve`)
+    with the direct back end's beside it (verification.paper.with_cross_check), and the gap (linear - exact) / exact at
+    the forces both runs reached (cut-backs may add steps to one of them).
     """
     data = {}
+    sims = simulations(scene_for(forms[0], force, load_steps, mesh))
     for form in forms:
-        scene = scene_for(form, force, load_steps, mesh)
-        result = solve(scene)
-        lam, uz = load_curve(result)
-        volts = [v for layer in result["sensor_voltages"].values() for v in layer["voltages"]]
-        data[form] = {"force_N": (-scene.point_loads[0].force[2] * lam).tolist(), "uz_m": uz.tolist(),
-                      "sensor_voltages_V": volts}
+        product, reference = (curve(sim.set("analysis.curvature", form).solve()) for sim in sims.values())
+        data[form] = with_cross_check(product, {k: reference[k] for k in ("uz_m", "sensor_voltages_V")})
     if "exact" in data and "linear" in data:
         ex, li = ({round(f, 9): u for f, u in zip(data[k]["force_N"], data[k]["uz_m"], strict=True)} for k in ("exact", "linear"))
         forces = sorted(set(ex) & set(li))
@@ -101,7 +107,8 @@ def table(data):
     one = data["one_percent_force_N"]
     lines += ["", f"linear and exact 1 % apart at {one:.1f} N (paper: {PAPER_ONE_PERCENT_N:g} N)" if one is not None
               else "linear and exact stay within 1 %"]
-    return lines
+    names = {"uz_m": "u_z", "sensor_voltages_V": "sensor voltages"}
+    return lines + [f"{form}: {cross_check_line(data[form], names)}" for form in FORMS if form in data]
 
 
 def main(argv=None):

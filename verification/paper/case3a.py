@@ -6,8 +6,8 @@ The paper's Fig. 6 numbering is not in its text.  Element k and node k are read 
 "width-first" (k runs across the width, then along x) or "length-first" (along x, then across),
 independently for elements and nodes: 4 readings.  For each, with both field conventions
 (E3 = -V/h, E3 = +V/h), and four hypotheses about the two piezo-laminated elements' stack, the
-transverse displacements of nodes 13 and 35 at 100-400 V are computed and set beside ABAQUS and
-the paper's own values.
+transverse displacements of nodes 13 and 35 at 100-400 V are computed (the FEniCSx product, the direct
+back end's beside them as the cross-check) and set beside ABAQUS and the paper's own values.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 
 from formulation.physics.scene import parse_scene
 from formulation.results import write_json
-from verification.direct.run import run_direct
+from verification.paper import CROSS_CHECK, PRODUCT, cross_check_line, solve, with_cross_check
 
 SCENE = Path(__file__).parent / "scenes" / "case3a.toml"
 VOLTS = (100.0, 200.0, 300.0, 400.0)
@@ -73,35 +73,38 @@ def scene_for(elements_order, nodes_order, convention, hypothesis, curvature="ex
     return parse_scene(data, SCENE)
 
 
-def displacements(scene):
-    """{node: [u_z at 100, 200, 300, 400 V]} from one load-stepped run (4 steps of 100 V)."""
-    result, ok = run_direct(scene, progress=False)
-    if not ok:
-        raise RuntimeError(result["solver"]["message"])
-    return {p["name"]: [s["points"][i]["displacement"][2] for s in result["steps"]] for i, p in enumerate(result["steps"][0]["points"])}
+def displacements(scene, backend=PRODUCT):
+    """{node: [u_z at 100, 200, 300, 400 V]} from one load-stepped run (4 steps of 100 V), the product's unless
+    ``backend`` says otherwise."""
+    solution = solve(scene, backend)
+    return {p.name: solution.load_curve(p.name)[1].tolist() for p in scene.outputs}
 
 
 def study():
+    """Every reading, convention and stack hypothesis: the product's u_z with the cross-check's beside it."""
     rows = []
     for el in ("width-first", "length-first"):
         for nd in ("width-first", "length-first"):
             for conv in ("E3=-V/h", "E3=+V/h"):
                 for hyp in HYPOTHESES:
-                    uz = displacements(scene_for(el, nd, conv, hyp))
-                    rows.append({"elements": el, "nodes": nd, "convention": conv, "hypothesis": hyp, "uz": uz,
-                                 "ratio_400V": {n: uz[n][-1] / ABAQUS[n][-1] for n in uz}})
+                    scene = scene_for(el, nd, conv, hyp)
+                    uz, ref = displacements(scene), displacements(scene, CROSS_CHECK)
+                    rows.append(with_cross_check({"elements": el, "nodes": nd, "convention": conv, "hypothesis": hyp, "uz": uz,
+                                                  "ratio_400V": {n: uz[n][-1] / ABAQUS[n][-1] for n in uz}}, {"uz": ref}))
     return rows
 
 
 def table(rows):
-    out = ["| elements | nodes | convention | stack | node 13 at 400 V (m) | /ABAQUS | node 35 at 400 V (m) | /ABAQUS | signs right |",
-           "|---|---|---|---|---:|---:|---:|---:|---|"]
+    out = ["| elements | nodes | convention | stack | node 13 at 400 V (m) | /ABAQUS | node 35 at 400 V (m) | /ABAQUS | signs right "
+           f"| vs {CROSS_CHECK} |", "|---|---|---|---|---:|---:|---:|---:|---|---:|"]
     for r in rows:
         n13, n35 = r["uz"]["node13"][-1], r["uz"]["node35"][-1]
         signs = "yes" if n13 > 0 and n35 < 0 else "no"
         out.append(f"| {r['elements']} | {r['nodes']} | {r['convention']} | {r['hypothesis']} | {n13:.3e} | "
-                   f"{r['ratio_400V']['node13']:.2f} | {n35:.3e} | {r['ratio_400V']['node35']:.2f} | {signs} |")
-    return out
+                   f"{r['ratio_400V']['node13']:.2f} | {n35:.3e} | {r['ratio_400V']['node35']:.2f} | {signs} | "
+                   f"{r['difference']['uz']:.1e} |")
+    worst = max(rows, key=lambda r: r["difference"]["uz"])
+    return out + ["", cross_check_line(worst, {"uz": "u_z of nodes 13 and 35 at every voltage"})]
 
 
 def main(argv=None):

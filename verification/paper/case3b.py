@@ -10,10 +10,11 @@ layers are actuators driven in opposition (top +V, bottom -V, the same poling), 
 the plate the same way (the same voltage on both would only stretch it); point A = (0.6, 0.4);
 20 load steps of 50 V, exact curvature.
 
-What is computed (direct back end): u_z of point A at each load step; the linear response, i.e.
-what a small-deformation model gives (one linear solve with the tangent of the flat plate,
-proportional to the voltage), beside the extrapolation of the first 50 V step that the figure
-draws; and their ratio to the nonlinear answer at full voltage.  The curve saturates: -2.48 mm
+What is computed: u_z of point A at each load step (the FEniCSx product, the direct back end's
+beside it as the cross-check); the linear response, i.e. what a small-deformation model gives (one
+linear solve with the tangent of the flat plate, proportional to the voltage: the direct back end's
+System, which the Python API does not expose), beside the extrapolation of the first 50 V step that
+the figure draws; and their ratio to the nonlinear answer at full voltage.  The curve saturates: -2.48 mm
 at 1000 V against 7.3 mm by linear response, as the isotropic actuation (e31 = e32) bends the
 0.4 m wide patch both ways and the synclastic membrane stiffening takes over.
 Prints the curve; with ``--out`` writes DIR/fig10_case3b.png and DIR/case3b.json.
@@ -27,28 +28,26 @@ from scipy.sparse.linalg import spsolve
 from formulation.physics.scene import load_scene
 from verification.direct.model import System, build_model
 from verification.direct.post import point_displacement
-from verification.paper import SCENES, figure_main, load_curve, solve
+from verification.paper import CROSS_CHECK, SCENES, cross_check_line, figure_main, simulations, with_cross_check
 from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case3b.toml"
 PNG = "fig10_case3b.png"
 
 
-def scene_for(mesh=None, load_steps=None, voltage=None):
-    """The case 3b scene; optionally (nx, ny), another number of load steps or full voltage
-    (top +voltage, bottom -voltage)."""
+def scene_for(mesh=None, load_steps=None):
+    """The case 3b scene; optionally (nx, ny) and another number of load steps."""
     over = {}
     if mesh is not None:
         over["mesh"] = {"nx": mesh[0], "ny": mesh[1]}
     if load_steps is not None:
         over["analysis"] = {"load_steps": load_steps}
-    scene = load_scene(SCENE, over)
-    if voltage is not None:
-        patch = dict(scene.raw["patches"][0])
-        patch["top"] = dict(patch["top"], voltage=voltage)
-        patch["bottom"] = dict(patch["bottom"], voltage=-voltage)
-        scene = load_scene(SCENE, dict(over, patches=[patch]))
-    return scene
+    return load_scene(SCENE, over)
+
+
+def voltage_values(voltage):
+    """The scene values of a full voltage (key paths for Simulation.set): top +voltage, bottom -voltage."""
+    return {"patches.actuators.top.voltage": voltage, "patches.actuators.bottom.voltage": -voltage}
 
 
 def full_voltage(scene):
@@ -70,18 +69,38 @@ def linear_response(scene):
 
 
 def run(mesh=None, load_steps=None, voltage=None):
-    """Point A's u_z against the voltage, nonlinear and linear.
+    """Point A's u_z against the voltage, nonlinear and linear, at the scene's full voltage or ``voltage``.
 
     Returns {"mesh" ([nx, ny]), "voltage_V", "uz_m" (per converged load step), "linear_extrapolation_of_first_step"
     (u_z of the first step scaled to each voltage), "linear_response_m" (at each voltage),
-    "ratio_to_linear_response" (at the full voltage)}.
+    "ratio_to_linear_response" (at the full voltage), "direct": {"uz_m"}, "difference"} (the cross-check,
+    verification.paper.with_cross_check).
     """
-    scene = scene_for(mesh, load_steps, voltage)
-    lam, uz = load_curve(solve(scene))
+    return voltage_sweep([voltage], mesh, load_steps)[0]
+
+
+def voltage_sweep(voltages, mesh=None, load_steps=None):
+    """:func:`run` at each full voltage (None: the scene's) in turn, on one Simulation per back end."""
+    sims = simulations(scene_for(mesh, load_steps))
+    out = []
+    for voltage in voltages:
+        if voltage is not None:
+            for sim in sims.values():
+                sim.set(voltage_values(voltage))
+        product, reference = (sim.solve() for sim in sims.values())
+        out.append(response(product, reference))
+    return out
+
+
+def response(solution, reference):
+    """The data of :func:`run` from the product's Solution and the cross-check's."""
+    scene = solution.scene
+    lam, uz = solution.load_curve("A")
     linear = linear_response(scene)[0] * lam
-    return {"mesh": [scene.mesh.nx, scene.mesh.ny], "voltage_V": (full_voltage(scene) * lam).tolist(), "uz_m": uz.tolist(),
+    data = {"mesh": [scene.mesh.nx, scene.mesh.ny], "voltage_V": (full_voltage(scene) * lam).tolist(), "uz_m": uz.tolist(),
             "linear_extrapolation_of_first_step": (uz[0] / lam[0] * lam).tolist(), "linear_response_m": linear.tolist(),
             "ratio_to_linear_response": float(uz[-1] / linear[-1])}
+    return with_cross_check(data, {"uz_m": reference.load_curve("A")[1].tolist()})
 
 
 def plot(data, path):
@@ -94,10 +113,11 @@ def plot(data, path):
 
 
 def table(data):
-    lines = ["| V | u_z of A (mm) | linear response (mm) |", "|---:|---:|---:|"]
-    for v, u, li in zip(data["voltage_V"], data["uz_m"], data["linear_response_m"], strict=True):
-        lines.append(f"| {v:.0f} | {1e3 * u:.4f} | {1e3 * li:.4f} |")
-    lines += ["", f"at {data['voltage_V'][-1]:.0f} V: {data['ratio_to_linear_response']:.3f} of the linear response"]
+    lines = [f"| V | u_z of A (mm) | {CROSS_CHECK} (mm) | linear response (mm) |", "|---:|---:|---:|---:|"]
+    for v, u, ref, li in zip(data["voltage_V"], data["uz_m"], data[CROSS_CHECK]["uz_m"], data["linear_response_m"], strict=True):
+        lines.append(f"| {v:.0f} | {1e3 * u:.4f} | {1e3 * ref:.4f} | {1e3 * li:.4f} |")
+    lines += ["", f"at {data['voltage_V'][-1]:.0f} V: {data['ratio_to_linear_response']:.3f} of the linear response",
+              cross_check_line(data, {"uz_m": "u_z of A"})]
     return lines
 
 

@@ -11,12 +11,14 @@ case 3b); plate 0.6 m x 0.4 m; patches over x in [0.1, 0.2] and [0.4, 0.5], the 
 layer an actuator at 500 V, bottom an open-circuit sensor with one voltage per element
 electrode; 24 x 12 elements, 10 load steps, exact curvature.
 
-What is computed (direct back end): the deformed plate (the cubic field sampled sub x sub per element,
-formulation.physics.sampling, drawn with pyvista off-screen, coloured by u_z, the patches outlined,
-the displacement magnified to 10 % of the plate's length; title and colour bar by matplotlib), u of the output points
-(corner (0.6, 0.4), middle of the free edge, centre), the nodal displacements and the sensor
-voltages.  Here the corner moves -5.05 mm, the middle of the free edge -0.02 mm and the centre
-+0.65 mm: the paper's shape.  Loads and supports are symmetric about y = W/2, and so is the
+What is computed: u of the output points (corner (0.6, 0.4), middle of the free edge, centre) and the
+sensor voltages by the FEniCSx product, the direct back end's beside them as the cross-check; the
+deformed plate (the cubic field sampled sub x sub per element, formulation.physics.sampling, drawn
+with pyvista off-screen, coloured by u_z, the patches outlined, the displacement magnified to 10 % of
+the plate's length; title and colour bar by matplotlib) and the nodal displacements from the direct
+back end's nodal coordinates (Solution.q: the product's state lives in a cell-wise space, and the
+Python API reads it at one point at a time).  Here the corner moves -5.05 mm, the middle of the free
+edge -0.02 mm and the centre +0.65 mm: the paper's shape.  Loads and supports are symmetric about y = W/2, and so is the
 deformed plate (tested to round-off).
 Prints the output points; with ``--out`` writes DIR/fig12_case3c.png and DIR/case3c.json.
 """
@@ -33,9 +35,7 @@ from formulation.physics.scene import load_scene
 from formulation.show import add_plate, fit_camera, plotter_for
 from verification.direct.model import build_model
 from verification.direct.post import nodal_displacements
-from verification.direct.run import result_of
-from verification.direct.static import solve_static
-from verification.paper import SCENES, figure_main
+from verification.paper import CROSS_CHECK, SCENES, cross_check_line, figure_main, solve, with_cross_check
 from verification.paper.plotting import axes, save
 
 SCENE = SCENES / "case3c.toml"
@@ -52,30 +52,36 @@ def scene_for(mesh=None, load_steps=None):
     return load_scene(SCENE, over)
 
 
+def readings(solution):
+    """The numbers a solve gives: {"points" ({name: [u_x, u_y, u_z]}), "sensor_voltages" ({layer: [V]})}."""
+    return {"points": {name: u.tolist() for name, u in solution.points.items()},
+            "sensor_voltages": {layer: v.tolist() for layer, v in solution.sensor_voltages.items()}}
+
+
 def run(mesh=None, load_steps=None, sub=4):
     """The deformed plate at the full voltage.
 
     Returns {"corner_uz_m" (the last element's far corner), "outputs" (names), "centre_at",
-    "points" ({name: [u_x, u_y, u_z]}), "sensor_voltages" (as in result.json), "nodes" (N x 2),
-    "nodal_displacement" (N x 3), "surface" (the sampled plate for the figure: "points" (P x 3), "cells"
-    (C x 4), "displacement" (P x 3), "cover" (C,)), "laminated" (per element: under a patch)}.
+    "points" ({name: [u_x, u_y, u_z]}), "sensor_voltages" ({layer: [V]}, "sensor_elements" ({layer: element ids}),
+    "direct" (the cross-check's "points" and "sensor_voltages"), "difference", "nodes" (N x 2), "nodal_displacement"
+    (N x 3), "surface" (the sampled plate for the figure: "points" (P x 3), "cells" (C x 4), "displacement" (P x 3),
+    "cover" (C,)), "laminated" (per element: under a patch)}; the last four from the cross-check's nodal coordinates.
     """
     scene = scene_for(mesh, load_steps)
+    product, reference = solve(scene), solve(scene, CROSS_CHECK)
     model = build_model(scene)
-    res = solve_static(scene, model, progress=False)
-    q = res.system.split(res.u)[0]
+    q = reference.q
     sp = sample_plate(model.mesh.nodes, model.mesh.elements, sub)
-    u = sp.displacement(q.reshape(-1, 9))
+    u = sp.displacement(q)
     corner = int(np.argmax(sp.points[:, 0] + sp.points[:, 1]))  # (L, W)
     surface = {"points": sp.points, "cells": sp.cells, "displacement": u, "cover": cover_ids(model.element_cover)[sp.element]}
-    result = result_of(scene, res)
     centre = [p for p in scene.outputs if p.name == "centre"]
-    return {"corner_uz_m": float(u[corner, 2]), "outputs": [p.name for p in scene.outputs],
-            "centre_at": list(centre[0].at) if centre else None,
-            "points": {p["name"]: p["displacement"] for p in result["steps"][-1]["points"]},
-            "sensor_voltages": result["sensor_voltages"], "nodes": model.mesh.nodes.tolist(),
-            "nodal_displacement": nodal_displacements(model, q).tolist(), "surface": surface,
-            "laminated": [bool(c) for c in model.element_cover]}
+    data = {"corner_uz_m": float(u[corner, 2]), "outputs": [p.name for p in scene.outputs],
+            "centre_at": list(centre[0].at) if centre else None, **readings(product),
+            "sensor_elements": {layer: v["elements"] for layer, v in product.result["sensor_voltages"].items()},
+            "nodes": model.mesh.nodes.tolist(), "nodal_displacement": nodal_displacements(model, q.ravel()).tolist(),
+            "surface": surface, "laminated": [bool(c) for c in model.element_cover]}
+    return with_cross_check(data, readings(reference))
 
 
 def plot(data, path):
@@ -104,8 +110,9 @@ def plot(data, path):
 
 def summary(data):
     lines = [f"{name:14s} u = ({u[0]:+.5e}, {u[1]:+.5e}, {u[2]:+.5e}) m" for name, u in data["points"].items()]
-    volts = [v for layer in data["sensor_voltages"].values() for v in layer["voltages"]]
-    return lines + [f"sensor voltages {min(volts):+.3f} to {max(volts):+.3f} V"]
+    volts = [v for layer in data["sensor_voltages"].values() for v in layer]
+    return lines + [f"sensor voltages {min(volts):+.3f} to {max(volts):+.3f} V",
+                    cross_check_line(data, {"points": "output points", "sensor_voltages": "sensor voltages"})]
 
 
 def main(argv=None):

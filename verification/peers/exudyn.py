@@ -3,7 +3,7 @@
 Optional extra (``pip install exudyn``; it installs beside Debian's numpy).  Mechanical only: the
 scene's laminate enters as its A and D matrices (exact for the symmetric stacks used here, B = 0) and
 its mass per area as Exudyn's density (per volume: the mass per area divided by the thickness, which
-Exudyn multiplies back), supports clamp r, r_x, r_y of the edge nodes, point loads act at nodes,
+Exudyn multiplies back), supports fix the coordinates of the edge nodes the scene's keys name (support_dof_names), point loads act at nodes,
 Gauss 5 x 5 (full integration), the static solver takes the scene's load steps.  Exudyn's curvature
 measure differs from the paper's three forms, so agreement is to discretisation error, not round-off
 (at small amplitude both are the same linear plate).
@@ -21,6 +21,8 @@ import time
 import numpy as np
 
 from formulation.physics import shape
+from formulation.physics.dofnames import nodal_indices
+from formulation.physics.scene import support_dof_names
 from meshes.structured import element_patches, scene_mesh
 
 
@@ -30,6 +32,18 @@ def available():
     except ImportError:
         return False
     return True
+
+
+def supported_masks(scene, mesh):
+    """{node: (9,) bool} of the coordinates the scene's [boundary] edges fix at each supported node, in Exudyn's
+    NodePointSlope12 order (r, r_x, r_y: ours), as formulation.physics.scene.support_dof_names means them."""
+    out = {}
+    for kind in ("encastre", "clamped", "pinned"):
+        for edge in getattr(scene, kind):
+            names = nodal_indices(support_dof_names(kind, edge))
+            for k in mesh.nodes_on_edge(edge, scene.length, scene.width):
+                out.setdefault(int(k), np.zeros(9, dtype=bool))[names] = True
+    return out
 
 
 def _build(scene):
@@ -58,12 +72,8 @@ def _build(scene):
         mbs.AddObject(eii.ObjectANCFThinPlate(nodeNumbers=[nodes[k] for k in n], thickness=h,
                                               strainCoefficients=A, curvatureCoefficients=D,
                                               density=(sec.mass_per_area or 0.0) / h, useReducedOrderIntegration=0))
-    for edge in scene.clamped:
-        for k in mesh.nodes_on_edge(edge, scene.length, scene.width):
-            AddClampToGround(mbs, nodes[k])
-    for edge in scene.pinned:
-        for k in mesh.nodes_on_edge(edge, scene.length, scene.width):
-            AddClampToGround(mbs, nodes[k], [1, 1, 1, 0, 0, 0, 0, 0, 0])
+    for k, mask in supported_masks(scene, mesh).items():
+        AddClampToGround(mbs, nodes[k], [int(m) for m in mask])
     loads = []
     for load in scene.point_loads:
         k = int(np.argmin(np.linalg.norm(mesh.nodes - np.array(load.at), axis=1)))

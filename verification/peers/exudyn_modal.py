@@ -2,7 +2,7 @@
 scene (ObjectANCFThinPlate with the scene's A, D and mass per area per volume, the same mesh), its ODE2
 eigenvalues by Exudyn's ComputeODE2Eigenvalues about the reference configuration.
 
-The supported coordinates are removed (``constrainedCoordinates``: clamped r, r_x, r_y; pinned r) and the clamp
+The supported coordinates are removed (``constrainedCoordinates``: those the scene's supports name) and the clamp
 constraints ignored, so that Exudyn's sparse path (shift-and-invert) applies; its dense path with the
 constraints' null-space projection resolves a strip's first eigenvalue only to ~4e-7 (the membrane stiffness
 spoils the small eigenvalues' relative accuracy, as a dense solver does in the direct back end).
@@ -21,14 +21,11 @@ available = peer.available
 
 
 def _supported_coordinates(scene, mbs, mesh, nodes):
-    """Exudyn's ODE2 indices of the clamped (all 9) and pinned (r) coordinates."""
+    """Exudyn's ODE2 indices of the supported coordinates (verification.peers.exudyn.supported_masks)."""
     out = []
-    for edges, count in ((scene.clamped, 9), (scene.pinned, 3)):
-        for edge in edges:
-            for k in mesh.nodes_on_edge(edge, scene.length, scene.width):
-                start = mbs.GetNodeODE2Index(nodes[k])
-                out += list(range(start, start + count))
-    return sorted(set(out))
+    for k, mask in peer.supported_masks(scene, mesh).items():
+        out += list(mbs.GetNodeODE2Index(nodes[k]) + np.flatnonzero(mask))
+    return sorted(int(i) for i in set(out))
 
 
 def frequencies_exudyn(scene, count):

@@ -10,16 +10,14 @@ torsion and in-plane modes (``bending_modes``): bending moves both long edges th
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from formulation.physics.scene import parse_scene
 from formulation.physics.section_data import cover_data
+from meshes import mesh_for_scene
 from verification.analytic import modal as ref
-from verification.direct import modal as direct_modal
-from verification.direct.model import System, build_model
-from verification.direct.run import run_direct
+from verification.solving import timed_solve
 
 E_STRIP, H_STRIP, RHO_STRIP, L_STRIP, W_STRIP = 200e9, 1e-3, 7800.0, 1.0, 0.05
 EI_STRIP = E_STRIP * W_STRIP * H_STRIP**3 / 12.0
@@ -130,20 +128,17 @@ def section(scene, names):
 
 def bending_modes(scene, count=3):
     """(frequencies Hz, run time s) of the first ``count`` bending modes of a strip (direct back end), told by
-    their shapes: both long edges move out of the plane the same way."""
-    t0 = time.perf_counter()
-    model = build_model(scene)
-    system = System(model, reduced=True)
-    entries, shapes, _, _ = direct_modal.modal(system, system.initial(), 0.0, scene.analysis.electrodes, scene.analysis.modes)
-    wall = time.perf_counter() - t0
-    nodes = model.mesh.nodes
+    their shapes (the nodal mode, (nodes, 9) coordinate changes): both long edges move out of the plane the same way."""
+    sol, wall = timed_solve(scene)
+    nodes = mesh_for_scene(scene).nodes
     low, high = nodes[:, 1] < 1e-12, nodes[:, 1] > W_STRIP - 1e-12
     out = []
-    for e, (disp, _) in zip(entries, shapes, strict=True):
+    for mode in sol.modes:
+        disp = mode.shape[0]
         uz0, uz1 = disp[low, 2], disp[high, 2]
         planar = np.abs(disp[:, 2]).max() < 0.5
         if not planar and np.allclose(uz0, uz1, atol=1e-3):
-            out.append(e["frequency"])
+            out.append(mode.frequency)
     return out[:count], wall
 
 
@@ -162,13 +157,10 @@ def strip_convergence(meshes=(4, 8, 16, 32)):
     return rows
 
 
-def plate_frequencies(n, supports, modes=4, backend_run=run_direct):
+def plate_frequencies(n, supports, modes=4, backend="direct"):
     """(lowest frequencies Hz of the square plate, run wall s)."""
-    t0 = time.perf_counter()
-    result, ok = backend_run(plate_scene(n, supports, modes=modes), progress=False)
-    if not ok:
-        raise RuntimeError(result["solver"]["message"])
-    return [m["frequency"] for m in result["modes"]], time.perf_counter() - t0
+    sol, wall = timed_solve(plate_scene(n, supports, modes=modes), backend)
+    return [m.frequency for m in sol.modes], wall
 
 
 def plate_reference(supports, count=4):
@@ -184,14 +176,10 @@ def _row(case, backend, mesh, result, reference, kind, wall):
                 error=abs(result - reference) / abs(reference), wall=wall, newton="-")
 
 
-def work_precision(meshes=(4, 8, 16, 32), runners=None):
+def work_precision(meshes=(4, 8, 16, 32), backends=("direct", "fenicsx")):
     """Rows of the report's error-against-run-time table (verification.report): strip modes 1 and 3, the square
-    plates' first mode, the plate's uniaxial buckling factor, on n x 2 strips and n x n plates.  ``runners``
-    {backend: run function} (default: both back ends where dolfinx is importable) run the plates."""
-    if runners is None:
-        from formulation.fenicsx.run import run_fenicsx
-
-        runners = {"direct": run_direct, "fenicsx": run_fenicsx}
+    plates' first mode, the plate's uniaxial buckling factor, on n x 2 strips and n x n plates; ``backends`` run
+    the plates."""
     rows = []
     strip = strip_reference("CF")
     for nx in meshes:
@@ -199,17 +187,16 @@ def work_precision(meshes=(4, 8, 16, 32), runners=None):
         for k in (0, 2):
             rows.append(_row(f"cantilever strip, bending mode {k + 1}", "direct", f"{nx} x 2", freqs[k], strip[k],
                              "analytic (Euler-Bernoulli)", wall))
-    for backend, runner in runners.items():
+    for backend in backends:
         for supports, kind in (("SS", "analytic (Navier)"), ("CC", "published (Leissa 1969)")):
             reference = plate_reference(supports, 1)[0]
             for n in meshes:
-                f, wall = plate_frequencies(n, supports, modes=1, backend_run=runner)
+                f, wall = plate_frequencies(n, supports, modes=1, backend=backend)
                 rows.append(_row(f"square plate {supports}, mode 1", backend, f"{n} x {n}", f[0], reference, kind, wall))
         for n in meshes:
-            t0 = time.perf_counter()
-            result, _ = runner(uniaxial_plate_scene(n, ref.uniaxial_buckling(D_PLATE, A_PLATE)), progress=False)
-            rows.append(_row("square plate SS, uniaxial buckling factor", backend, f"{n} x {n}", result["modes"][0]["load_factor"],
-                             1.0, "analytic (4 pi^2 D / b^2)", time.perf_counter() - t0))
+            sol, wall = timed_solve(uniaxial_plate_scene(n, ref.uniaxial_buckling(D_PLATE, A_PLATE)), backend, must_converge=False)
+            rows.append(_row("square plate SS, uniaxial buckling factor", backend, f"{n} x {n}", sol.modes[0].load_factor,
+                             1.0, "analytic (4 pi^2 D / b^2)", wall))
     return rows
 
 

@@ -1,4 +1,4 @@
-"""Error against run time of the pressure plates (issue 12), per mesh and per back end.
+"""Error against run time of the pressure plates, per mesh and per back end.
 
 Square plates under uniform pressure, simply supported and clamped, small deflection (verification.analytic.
 load_cases.square_plate: the quarter model with symmetry planes), against Navier's series and Timoshenko's
@@ -9,18 +9,11 @@ observed orders and plot).  ``python -m verification.studies.pressure_plates`` p
 from __future__ import annotations
 
 import sys
-import time
 
-from formulation.fenicsx import run_fenicsx
 from verification.analytic import load_cases as lc
-from verification.direct.run import run_direct
+from verification.solving import newton_iterations, timed_solve
 
-BACKENDS = {"direct": run_direct, "fenicsx": run_fenicsx}
 SUPPORTS = {"simply": "simply supported (Navier)", "clamped": "clamped (Timoshenko)"}
-
-
-def centre_deflection(result):
-    return next(p["displacement"][2] for p in result["steps"][-1]["points"] if p["name"] == "centre")
 
 
 def rows(meshes=(2, 4, 8, 16), backends=("direct", "fenicsx")):
@@ -30,16 +23,12 @@ def rows(meshes=(2, 4, 8, 16), backends=("direct", "fenicsx")):
         ref = lc.square_plate_reference(support)
         for backend in backends:
             for n in meshes:
-                t0 = time.perf_counter()
-                result, ok = BACKENDS[backend](lc.square_plate(support, n, quarter=True), progress=False)
-                wall = time.perf_counter() - t0
-                if not ok:
-                    raise RuntimeError(result["solver"]["message"])
-                w = centre_deflection(result)
+                sol, wall = timed_solve(lc.square_plate(support, n, quarter=True), backend)
+                w = sol.points["centre"][2]
                 out.append(dict(case=f"square plate, uniform pressure, {label}", backend=backend,
                                 mesh=f"{n} x {n} (quarter)", form="exact", result=w, reference=ref,
                                 reference_kind="analytic (series)", error=abs(w - ref) / ref, wall=wall,
-                                newton=sum(result["solver"]["newton_iterations"])))
+                                newton=newton_iterations(sol)))
     return out
 
 

@@ -2,7 +2,9 @@
 
 Each study returns plain rows (dicts) for the report; a row records what was run, the result,
 the error against the stated reference where one exists, wall time, Newton iterations,
-cut-backs and (stability) a 1-norm condition estimate of the final tangent.
+cut-backs and (stability) a 1-norm condition estimate of the final tangent.  The scenes run through
+formulation.api (verification.solving), except the direct back end's stability rows: the condition
+estimate needs its final tangent matrix, which the Python API does not expose (:func:`run_direct_study`).
 """
 
 from __future__ import annotations
@@ -13,15 +15,14 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from formulation.fenicsx import run_fenicsx
 from formulation.physics.scene import parse_scene
 from verification.analytic.references import elastica_tip, roll_up_tip
-from verification.checks import _run, bimorph_scene, elastica_scene, first_frequency_scene, free_curvature
+from verification.checks import bimorph_scene, elastica_scene, first_frequency_scene, free_curvature
 from verification.direct.model import build_model
 from verification.direct.post import point_displacement
-from verification.direct.run import run_direct
 from verification.direct.static import SolveError, solve_static
-from verification.paper import SCENES, case1
+from verification.paper import PRODUCT, SCENES, case1
+from verification.solving import first_point, newton_iterations, timed_solve
 from verification.studies import pressure_plates
 
 
@@ -36,7 +37,8 @@ def condition_estimate(K):
 
 
 def run_direct_study(scene):
-    """Solve statically; (result, wall, final tangent) or (None, wall, None) with the failure message."""
+    """Solve statically with the direct back end's own static solver, to keep its final tangent:
+    (result, wall, final tangent, "") or (the converged part, wall, None, the failure message)."""
     t0 = time.perf_counter()
     model = build_model(scene)
     try:
@@ -56,38 +58,39 @@ def tip_of(res, name_index=0):
 # --------------------------------------------------------------------------- work-precision
 def work_precision(meshes=(4, 8, 16, 32)):
     """Mesh refinement of cases with analytic or published references: the elastica and the roll-up (direct), the
-    elastica (FEniCSx), paper case 1 (direct), the pressure plates (both back ends, verification.studies.pressure_plates)."""
+    elastica (FEniCSx), paper case 1 (the product, FEniCSx), the pressure plates (both back ends,
+    verification.studies.pressure_plates)."""
     rows = []
     x5, z5, _ = elastica_tip(5.0)
     for nx in meshes:
-        res, wall, _, msg = run_direct_study(elastica_scene(5.0, nx))
-        d = tip_of(res)
+        sol, wall = timed_solve(elastica_scene(5.0, nx))
+        d = sol.points["tip"]
         rows.append(dict(case="elastica PL^2/EI = 5", backend="direct", mesh=f"{nx} x 1", form="exact", result=d[2],
                          reference=z5, reference_kind="analytic (elastica)", error=abs(d[2] - z5) / z5, wall=wall,
-                         newton=sum(res.iterations)))
+                         newton=newton_iterations(sol)))
     _, kap1 = free_curvature(bimorph_scene(1.0, 1))
     volt = 2 * math.pi / (0.5 * kap1[0])
     x, z = roll_up_tip(kap1[0] * volt, 0.5)
     for nx in meshes:
-        res, wall, _, msg = run_direct_study(bimorph_scene(volt, nx, steps=16))
-        d = tip_of(res)
+        sol, wall = timed_solve(bimorph_scene(volt, nx, steps=16))
+        d = sol.points["tip"]
         err = math.hypot(0.5 + d[0] - x, d[2] - z) / 0.5
         rows.append(dict(case="bimorph roll-up, full circle", backend="direct", mesh=f"{nx} x 1", form="exact", result=d[2],
-                         reference=z, reference_kind="analytic (circle)", error=err, wall=wall, newton=sum(res.iterations)))
+                         reference=z, reference_kind="analytic (circle)", error=err, wall=wall, newton=newton_iterations(sol)))
 
     for nx in meshes:  # the FEniCSx back end on the same meshes (same discretisation, other implementation)
-        result, wall = _run(elastica_scene(5.0, nx), "fenicsx")
-        d = result["steps"][-1]["points"][0]["displacement"]
+        sol, wall = timed_solve(elastica_scene(5.0, nx), "fenicsx")
+        d = sol.points["tip"]
         rows.append(dict(case="elastica PL^2/EI = 5", backend="fenicsx", mesh=f"{nx} x 1", form="exact", result=d[2],
                          reference=z5, reference_kind="analytic (elastica)", error=abs(d[2] - z5) / z5, wall=wall,
-                         newton=sum(result["solver"]["newton_iterations"])))
+                         newton=newton_iterations(sol)))
 
     for nx in meshes + (48,):
         uz, wall, its = case1.tip_deflection("exact", nx)
-        rows.append(dict(case="paper case 1", backend="direct", mesh=f"{nx} x 1", form="exact", result=uz,
+        rows.append(dict(case="paper case 1", backend=PRODUCT, mesh=f"{nx} x 1", form="exact", result=uz,
                          reference=case1.ABAQUS_TIP, reference_kind="published (ABAQUS)",
                          error=abs(uz - case1.ABAQUS_TIP) / abs(case1.ABAQUS_TIP), wall=wall, newton=its))
-    return rows + pressure_plates.rows(meshes)  # issue 12: the square plates under uniform pressure, both back ends
+    return rows + pressure_plates.rows(meshes)  # the square plates under uniform pressure, both back ends
 
 
 def observed_orders(rows):
@@ -113,14 +116,7 @@ def stability(quick=False):
                          cutbacks=res.cutbacks, newton=sum(res.iterations), cond=condition_estimate(K) if K is not None else None,
                          result=float(d[2]) if ok else None, error=err, wall=wall, message=msg))
         if fenicsx:
-            t0 = time.perf_counter()
-            result, fok = run_fenicsx(scene, progress=False)
-            sol = result["solver"]
-            df = result["steps"][-1]["points"][0]["displacement"][2] if result["steps"] else None
-            errf = abs(df - reference) / abs(reference) if (reference is not None and fok) else None
-            rows.append(dict(group=group, case=label, backend="fenicsx", converged=fok, steps=sol["load_steps"], cutbacks=sol["cutbacks"],
-                             newton=sum(sol["newton_iterations"]), cond=None, result=df if fok else None, error=errf,
-                             wall=time.perf_counter() - t0, message=sol["message"]))
+            rows.append(fenicsx_row(group, label, scene, reference))
         return ok
 
     z1 = elastica_tip(1.0)[1]
@@ -145,6 +141,16 @@ def stability(quick=False):
     return rows
 
 
+def fenicsx_row(group, label, scene, reference):
+    """A stability row of the FEniCSx back end (no condition estimate: its tangent is a PETSc matrix)."""
+    sol, wall = timed_solve(scene, "fenicsx", must_converge=False)
+    solver, ok = sol.result["solver"], sol.converged
+    uz = float(first_point(sol)[2]) if ok else None
+    error = abs(uz - reference) / abs(reference) if (reference is not None and ok) else None
+    return dict(group=group, case=label, backend="fenicsx", converged=ok, steps=solver["load_steps"], cutbacks=solver["cutbacks"],
+                newton=newton_iterations(sol), cond=None, result=uz, error=error, wall=wall, message=solver["message"])
+
+
 def case3b_scene(ratio, nx=12, ny=6):
     import tomllib
 
@@ -159,14 +165,8 @@ def dynamic_time_steps(quick=False):
     rows = []
     for dt in ((1e-3, 1e-2) if quick else (1e-5, 1e-4, 1e-3, 1e-2, 1e-1)):
         scene, period = first_frequency_scene(dt, end_periods=2.2 if dt >= 1e-4 else 0.3)
-        t0 = time.perf_counter()
-        result, ok = run_direct(scene, progress=False)
-        wall = time.perf_counter() - t0
-        energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
-        rows.append(dict(group="time step", case=f"dt = {dt:g} s (period {period:.3g} s)", backend="direct", converged=ok,
-                         steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
-                         newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
-                         error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=wall, message=result["solver"]["message"]))
+        sol, wall = timed_solve(scene, must_converge=False)
+        rows.append(dict(group="time step", case=f"dt = {dt:g} s (period {period:.3g} s)", **dynamic_row(sol, wall)))
     if not quick:
         rows += large_amplitude_free_vibration()
     return rows
@@ -190,13 +190,22 @@ def large_amplitude_free_vibration(alpha=0.5, periods=5, schemes=LARGE_AMPLITUDE
                 "analysis": {**raw["analysis"], **scheme, "load_steps": 10}}
         name = f"rho_inf = {rho:g}" if integrator == "generalized-alpha" else "energy scheme"
         for backend in backends:
-            t0 = time.perf_counter()
-            result, ok = (run_direct if backend == "direct" else run_fenicsx)(parse_scene(data), progress=False)
-            energy = np.array([sum(h["energy"][k] for k in ("kinetic", "strain", "electric")) - h["energy"]["work"] for h in result["history"]])
+            sol, wall = timed_solve(parse_scene(data), backend, must_converge=False)
             rows.append(dict(group="large amplitude", case=f"free vibration from P L^2/EI = {alpha:g} (w/L = "
-                             f"{abs(result['history'][0]['points'][0]['displacement'][2]) / L:.2f}), {name}, {periods} periods",
-                             backend=backend, converged=ok, steps=result["solver"]["time_steps"], cutbacks=result["solver"]["rejected_steps"],
-                             newton=sum(result["solver"]["newton_iterations"]), cond=None, result=None,
-                             error=float(np.abs(energy - energy[0]).max() / energy[0]), wall=time.perf_counter() - t0,
-                             message=result["solver"]["message"]))
+                             f"{abs(sol.history['tip_uz'][0]) / L:.2f}), {name}, {periods} periods", **dynamic_row(sol, wall)))
     return rows
+
+
+def energy_drift(solution):
+    """max |E(t) - E(0)| / E(0) of a dynamic solve, E the kinetic, strain and electric energy less the work done."""
+    h = solution.history
+    energy = h["kinetic"] + h["strain"] + h["electric"] - h["work"]
+    return float(np.abs(energy - energy[0]).max() / energy[0])
+
+
+def dynamic_row(solution, wall):
+    """The columns of a stability row of a dynamic solve (the error column: the energy drift)."""
+    solver = solution.result["solver"]
+    return dict(backend=solution.backend, converged=solution.converged, steps=solver["time_steps"], cutbacks=solver["rejected_steps"],
+                newton=newton_iterations(solution), cond=None, result=None, error=energy_drift(solution), wall=wall,
+                message=solver["message"])

@@ -70,6 +70,9 @@ class Spring:
     def mass_solve(self, rhs):
         return rhs / self.m
 
+    def initial_velocity(self):
+        return np.zeros(1)
+
     def force_values(self, t):
         return np.array([self.force * self.history(t)])
 

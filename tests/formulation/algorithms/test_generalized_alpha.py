@@ -79,6 +79,9 @@ class Oscillator:
         a[self.q_mask] = rhs[self.q_mask] / self.m
         return a
 
+    def initial_velocity(self):
+        return np.zeros(len(self.q_mask))
+
     def force_values(self, t):
         self.loads.append(t)
         return self.force * self.q_mask.astype(float)

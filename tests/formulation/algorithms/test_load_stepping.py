@@ -90,15 +90,17 @@ def test_failures_cut_back_and_regrow_in_the_stated_sequence():
 
 
 def test_too_many_cutbacks_raise_with_the_partial_run():
-    """Every target past 0.5 fails: 0.75, 0.625, 0.5625, 0.53125; the 4th failure in a row exceeds 3 cut-backs."""
+    """Every target past 0.5 fails: 0.75, 0.625, 0.5625, 0.53125; the 4th failure in a row ends the solve after 3
+    cut-backs."""
     cubic = Cubic(fails=lambda lam, inc: lam > 0.5)
     with pytest.raises(SolveError) as err:
         run(cubic, max_cutbacks=3)
     res = err.value.result
     assert cubic.attempts == [0.25, 0.5, 0.75, 0.625, 0.5625, 0.53125]
     assert str(err.value) == res.message == ("static solve: Newton failed at load factor 0.531250 after 3 cut-backs "
-                                             "(forced); last converged load factor 0.500000")
-    assert not res.converged and res.cutbacks == 4 and len(res.iterations) == 2
+                                             "in a row (forced); last converged load factor 0.500000")
+    # the counter result.json reports is the message's: 3 halvings done, the 4th failure ends the solve
+    assert not res.converged and res.cutbacks == 3 and len(res.iterations) == 2
 
 
 def test_secant_predictor_is_exact_on_a_straight_path():

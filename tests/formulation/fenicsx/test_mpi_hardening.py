@@ -82,7 +82,7 @@ def test_two_ranks_replace_the_previous_runs_files_collectively(tmp_path):
     done = run_cli(["run", second, "--out", out, "--quiet"], prefix=mpirun_command(2), env=ENV, cpu_seconds=120)
     assert done.code == 0, done.stderr[-2000:]
     names = sorted(p.name for p in out.iterdir())
-    assert names in (["plate.vtu", "result.json"], ["plate.bp", "plate.vtu", "result.json"])
+    assert names in (["plate.vtu", "result.json", "steps.csv"], ["plate.bp", "plate.vtu", "result.json", "steps.csv"])
     result = json.loads((out / "result.json").read_text())
     assert result["mesh"]["elements"] == 12 and result["mpi"]["ranks"] == 2
     _, _, fields, _ = read_vtu(out / "plate.vtu")  # gathered to rank 0: every element once, in id order

@@ -18,10 +18,9 @@ import sys
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from formulation.physics.scene import parse_scene
-from tests.backends import BACKENDS, PlateProblem, point_uz, run, static_state
+from tests.backends import BACKENDS, PlateProblem, point_uz, problem_difference, run, static_state
 from tests.cli_runner import run_cli
 from tests.toml_text import dumps
 from verification.analytic import load_cases as lc
@@ -229,21 +228,7 @@ def test_follower_tangent_is_the_derivative_of_the_residual_fenicsx():
     pert[~free], du[~free] = 0.0, 0.0
     base = fol.initial().getArray() + pert
 
-    def vec(p, x):
-        v = p.initial()
-        v.setArray(x)
-        return v
-
-    def residual(x):
-        return sum(s * p.residual(vec(p, x), 1.0, p.new_residual_vector()).getArray() for s, p in ((1, fol), (-1, dead)))
-
-    def tangent(x):
-        out = []
-        for p in (fol, dead):
-            ai, aj, av = p.tangent(vec(p, x), 1.0).getValuesCSR()
-            out.append(sp.csr_matrix((av, aj, ai), shape=(p.n_local, p.n_local)))
-        return out[0] - out[1]
-
+    residual, tangent = problem_difference(fol, dead)
     err, asym = _fd_check(residual, tangent, base, du, 1e-4)
     assert err <= 3e-12 and asym > 0.1
 
@@ -260,8 +245,8 @@ def test_follower_newton_iterations_match_between_back_ends():
 
 
 def test_check_lists_every_load_and_support(tmp_path):
-    """``ancf-plate check``: one line per [[boundary.fix]], pressure, line load and the gravity, with the scene's
-    numbers (and the symmetry planes on the supports line)."""
+    """``ancf-plate check``: one line per support with the nodal coordinates it fixes by name, per pressure, line
+    load and the gravity, with the scene's numbers."""
     data = dict(strip({"gravity": [0.0, 0.0, -9.81]}).raw, boundary={"clamped": ["x=0"], "symmetry": ["y=W"], "fix": [
         {"edge": "x=L", "components": ["uz"], "displacement": [0.05]}, {"at": [0.5, 0.0], "components": ["uy"]}]},
         loads={"gravity": [0.0, 0.0, -9.81], "pressure": [{"value": 500.0, "x": [0.5, 1.0], "follower": True}],
@@ -271,10 +256,12 @@ def test_check_lists_every_load_and_support(tmp_path):
     done = run_cli(["check", path])
     assert done.code == 0, done.stderr
     lines = done.stdout.splitlines()
-    assert "symmetry planes ['y=W']" in next(ln for ln in lines if "supports:" in ln)
-    fixes = [ln for ln in lines if "support fix" in ln]
-    assert len(fixes) == 2 and "['uz'] on edge x=L" in fixes[0] and "prescribed [0.05] m" in fixes[0]
-    assert "['uy'] on node at [0.5, 0.0]" in fixes[1]
+    supports = [ln.strip() for ln in lines if ln.startswith("  support ")]
+    assert supports == ["support clamped on edge x=0: fixes u_x, u_y, u_z, u_x,y, u_y,y, u_z,y, u_z,x at each node",
+                        "support symmetry on edge y=W: fixes u_y, u_y,x, u_x,y, u_z,y at each node",
+                        "support fix [uz] on edge x=L: fixes u_z, u_z,y at each node",
+                        "support fix [uy] on node at [0.5, 0.0]: fixes u_y"]
+    assert any("boundary.fix[0] ['uz']: prescribed [0.05] m" in ln for ln in lines)
     assert [ln.split()[:3] for ln in lines if "pressure" in ln and "Pa" in ln] == [["pressure", "500", "Pa"]]
     assert any("line load [0.0, 0.0, 10.0] N/m on edge y=0, span [0.25, 0.75]" in ln for ln in lines)
     assert any("gravity [0.0, 0.0, -9.81] m/s^2" in ln for ln in lines)

@@ -1,13 +1,15 @@
 """Every support kind on every edge, in both back ends, against beam and plate theory (linear, small loads).
 
-- Clamped on each edge: a nu = 0 strip (one element across) clamped there and loaded across the
-  opposite end is a cantilever, tip deflection P L^3 / (3 EI) (the cubic is in the element span).
+- Clamped (classical: r, its derivative along the edge, w's normal slope) and encastre (every coordinate) on
+  each edge: a nu = 0 strip (one element across) clamped there and loaded across the opposite end is a
+  cantilever, tip deflection P L^3 / (3 EI) (the cubic is in the element span); pulled along its span, a
+  clamped strip stretches uniformly (the clamp leaves the normal stretch free).
 - Pinned on each pair of opposite edges: a simply supported strip under a midspan line load,
   P L^3 / (48 EI) (pinned on one edge alone leaves a hinge mode).
 - Square plates, all edges pinned (simply supported) or clamped, under a central point load: the
   series of verification.analytic.plates, with the mesh convergence on 8, 16, 32 elements per side
   (the limit by Aitken extrapolation, the observed order; reports/mutations.md has the tables).
-- On the supported edges the fixed coordinates keep their reference values exactly (r; r, r_x, r_y).
+- On the supported edges the fixed coordinates keep their reference values exactly (HELD, by the keys' meaning).
 """
 
 import numpy as np
@@ -25,7 +27,11 @@ EDGES = ("x=0", "x=L", "y=0", "y=W")
 
 
 def scene(length, width, nx, ny, supports, loads, out, nu=0.0, h=H):
-    return parse_scene({
+    return parse_scene(scene_data(length, width, nx, ny, supports, loads, out, nu, h))
+
+
+def scene_data(length, width, nx, ny, supports, loads, out, nu=0.0, h=H):
+    return ({
         "title": "support test", "plate": {"length": length, "width": width},
         "materials": {"m": {"youngs_modulus": E, "poisson_ratio": nu}},
         "laminate": {"base": {"material": "m", "thickness": h}},
@@ -53,26 +59,64 @@ def on_edge(xy, edge, length, width):
     return np.abs(xy[:, axis] - value) < 1e-12
 
 
+#: the node coordinates (r, r_x, r_y: 3 kind + component) each support holds on an edge x = const ("x") and
+#: y = const ("y"), written out here from the meaning of the keys: encastre all nine; clamped r, the derivative of
+#: r along the edge and the z component of the normal slope; pinned r and its derivative along the edge
+HELD = {"encastre": {"x": range(9), "y": range(9)}, "clamped": {"x": (0, 1, 2, 6, 7, 8, 5), "y": (0, 1, 2, 3, 4, 5, 8)},
+        "pinned": {"x": (0, 1, 2, 6, 7, 8), "y": (0, 1, 2, 3, 4, 5)}}
+
+
 def assert_supported(xy, dq, supports, length, width):
-    """Fixed components exactly at their reference values on every supported edge; some free ones moved."""
+    """Fixed components exactly at their reference values on every supported edge; every other one moved
+    somewhere on the supported edges (a clamp's normal stretch and shear, a pin's normal slope)."""
     fixed = np.zeros(dq.shape, dtype=bool)
-    for kind, edges in supports.items():
-        for edge in edges:
-            fixed[on_edge(xy, edge, length, width), : 9 if kind == "clamped" else 3] = True
+    edges = np.zeros(len(xy), dtype=bool)
+    for kind, names in supports.items():
+        for edge in names:
+            fixed[np.ix_(on_edge(xy, edge, length, width), HELD[kind][edge[0]])] = True
+            edges |= on_edge(xy, edge, length, width)
     assert fixed.any() and np.all(dq[fixed] == 0.0)
     assert np.abs(dq[~fixed]).max() > 0.0
+    return fixed, edges
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("kind", ["clamped", "encastre"])
+@pytest.mark.parametrize("edge", EDGES)
+def test_clamped_on_each_edge_is_a_cantilever(edge, kind, backend):
+    """Tip deflection against P L^3 / (3 EI) (measured 1.32e-9 relative on every edge, both back ends, clamped
+    and encastre)."""
+    size, (a, b, tip) = strip_along(edge, [(L, 0.0), (L, W), (L, W / 2)])
+    sc = scene(*size, {kind: [edge]}, [(a, -P / 2), (b, -P / 2)], tip)
+    w = point_uz(run(sc, backend), "probe")
+    assert w == pytest.approx(-plates.cantilever_tip(P, L, EI), rel=1e-8)
+    xy, dq, _ = static_state(sc, backend)
+    assert_supported(xy, dq, {kind: [edge]}, sc.length, sc.width)
+
+
+def stretched_tip(force, E_h, length):
+    """u of the end of a nu = 0 strip under a dead end force per width f, the other end held only in place: the
+    stretch lam = 1 + u' is uniform, with Green-Lagrange strain e = (lam^2 - 1) / 2 and E h e lam = f."""
+    lam = 1.0
+    for _ in range(50):  # Newton on E h (lam^3 - lam) / 2 - f = 0
+        lam -= (E_h * (lam**3 - lam) / 2.0 - force) / (E_h * (3.0 * lam**2 - 1.0) / 2.0)
+    return (lam - 1.0) * length
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("edge", EDGES)
-def test_clamped_on_each_edge_is_a_cantilever(edge, backend):
-    """Tip deflection against P L^3 / (3 EI) (measured 1.32e-9 relative on every edge, both back ends)."""
-    size, (a, b, tip) = strip_along(edge, [(L, 0.0), (L, W), (L, W / 2)])
-    sc = scene(*size, {"clamped": [edge]}, [(a, -P / 2), (b, -P / 2)], tip)
-    w = point_uz(run(sc, backend), "probe")
-    assert w == pytest.approx(-plates.cantilever_tip(P, L, EI), rel=1e-8)
-    xy, dq, _ = static_state(sc, backend)
-    assert_supported(xy, dq, {"clamped": [edge]}, sc.length, sc.width)
+def test_a_clamp_leaves_the_normal_stretch_free(edge, backend):
+    """A nu = 0 strip clamped on ``edge`` and pulled along its span by a line force on the opposite edge stretches
+    uniformly: the end moves by the exact (lam - 1) L (measured 1.9e-12 direct, 4.9e-12 FEniCSx, relative; an
+    encastre, which holds the stretch at the clamp, is 2.9e-2 short on 4 elements)."""
+    size, (tip,) = strip_along(edge, [(L, W / 2)])
+    opposite = {"x=0": "x=L", "x=L": "x=0", "y=0": "y=W", "y=W": "y=0"}[edge]
+    f = 2e4  # N/m: strain 1.4e-4
+    along = np.zeros(3)
+    along[0 if edge.startswith("x") else 1] = f if edge.endswith("0") else -f
+    data = dict(scene_data(*size, {"clamped": [edge]}, [], tip), loads={"line": [{"edge": opposite, "force": list(along)}]})
+    u = next(p["displacement"] for p in run(parse_scene(data), backend)["steps"][-1]["points"])
+    assert np.linalg.norm(u) == pytest.approx(stretched_tip(f, E * H, L), rel=5e-11)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -16,7 +16,7 @@ def test_case1_benchmark_solves_the_paper_case():
     """The benchmarked solve is paper case 1: the tip the case reports, within 2 % of ABAQUS."""
     row = bench_case1.main(["--quick"])
     assert row["elements"] == 48 and row["newton_iterations"] > 0
-    assert row["tip_uz"] == pytest.approx(case1.tip_deflection("exact", 48)[0], rel=1e-12)
+    assert row["tip_uz"] == pytest.approx(case1.tip_deflection("exact", 48, "direct")[0], rel=1e-12)
     assert abs(row["tip_uz"] - case1.ABAQUS_TIP) <= 0.02 * abs(case1.ABAQUS_TIP)
 
 

@@ -29,7 +29,7 @@ def strip(nx=8, force=-1e-3, history="release", **analysis):
         "title": "strip", "plate": {"length": L, "width": WIDTH},
         "materials": {"steel": {"youngs_modulus": E, "poisson_ratio": 0.0, "density": RHO}},
         "laminate": {"base": {"material": "steel", "thickness": H}},
-        "mesh": {"nx": nx, "ny": 1}, "boundary": {"clamped": ["x=0"]},
+        "mesh": {"nx": nx, "ny": 1}, "boundary": {"encastre": ["x=0"]},
         "histories": {"h": {"kind": history}} if history in ("release", "constant") else {"h": history},
         "loads": {"point": [{"at": [L, 0.0], "force": [0, 0, force / 2], "history": "h"},
                             {"at": [L, WIDTH], "force": [0, 0, force / 2], "history": "h"}]},

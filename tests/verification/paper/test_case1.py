@@ -1,5 +1,5 @@
-"""Paper case 1 (verification.paper.case1) with the direct back end, against ABAQUS and the paper's
-statements.  The verification script is imported, so what the README reports is what is tested."""
+"""Paper case 1 (verification.paper.case1) on the product (FEniCSx), against ABAQUS and the paper's
+statements, and the direct back end's cross-check.  The verification script is imported, so what the README reports is what is tested."""
 
 import pytest
 
@@ -24,3 +24,10 @@ def test_case1_simplified_within_half_percent_of_exact(case1_tips):
 def test_case1_linear_curvature_deflects_more(case1_tips):
     """Paper: the linear form converges to a clearly larger deflection (here by more than 10%)."""
     assert case1_tips["linear"] < 1.1 * case1_tips["exact"] < 0
+
+
+def test_case1_row_has_the_direct_back_end_beside_the_product():
+    """A convergence row (coarse: 8 elements) holds both tips and their difference, at round-off."""
+    row = case1.run("exact", 8)
+    assert row["direct"]["tip_uz"] == pytest.approx(row["tip_uz"], rel=1e-8)
+    assert row["difference"]["tip_uz"] == abs(row["tip_uz"] - row["direct"]["tip_uz"]) / abs(row["direct"]["tip_uz"])

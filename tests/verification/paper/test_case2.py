@@ -29,6 +29,12 @@ def test_the_gap_grows_with_the_force(sweep):
     assert 10.0 < sweep["one_percent_force_N"] < 30.0
 
 
+def test_the_direct_back_end_cross_checks_both_forms(sweep):
+    """Each form's curve and sensor voltages on the product beside the direct back end's, within round-off."""
+    for form in case2.FORMS:
+        assert max(sweep[form]["difference"].values()) <= 1e-8
+
+
 def test_small_load_response_is_linear():
     """Linear theory at 1 and 2 mN: u_z and the open-circuit sensor voltages double with the load
     (measured departures 2e-8 and 1e-5, the quadratic membrane terms)."""

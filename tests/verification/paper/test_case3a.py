@@ -1,8 +1,9 @@
-"""Paper case 3a (verification.paper.case3a) with the direct back end: the field convention's signs
-and the linearity at small voltage."""
+"""Paper case 3a (verification.paper.case3a) on the product: the field convention's signs, the linearity at
+small voltage, and the direct back end's cross-check."""
 
 from formulation.physics.scene import load_scene
-from verification.paper import case3a, solve
+from verification.paper import CROSS_CHECK, case3a, solve
+from verification.solving import relative_difference
 
 
 def test_case3a_signs_follow_the_field_convention():
@@ -19,5 +20,11 @@ def test_case3a_small_voltage_is_linear_and_curvature_forms_agree():
                 "top": {"material": "pzt", "thickness": 0.5e-3, "role": "actuator", "voltage": 1.0},
                 "bottom": {"material": "pzt", "thickness": 0.5e-3, "role": "sensor"}}]
     uz = {form: solve(load_scene(case3a.SCENE, {"patches": patches, "analysis": {"load_steps": 1, "curvature": form}}))
-          ["steps"][-1]["points"][1]["displacement"][2] for form in ("exact", "linear")}
+          .points["node35"][2] for form in ("exact", "linear")}
     assert abs(uz["exact"] - uz["linear"]) <= 5e-7 * abs(uz["exact"])
+
+
+def test_case3a_default_reading_matches_the_cross_check():
+    """The product's u_z of nodes 13 and 35 at every voltage against the direct back end's (round-off)."""
+    scene = case3a.scene_for("width-first", "width-first", "E3=-V/h", "sensor")
+    assert relative_difference(case3a.displacements(scene), case3a.displacements(scene, CROSS_CHECK)) <= 1e-8

@@ -29,14 +29,19 @@ def test_deformed_plate_is_symmetric_about_the_centre_line(plate):
     assert np.abs(u[m] * [1.0, -1.0, 1.0] - u).max() <= 1e-11 * np.abs(u).max()
 
 
-def test_sensor_voltages_are_symmetric_about_the_centre_line(plate):
-    """The sensor voltages of elements (i, j) and (i, NY - 1 - j) are equal, to round-off (measured
-    5.5e-12 of max |V|)."""
-    volts = {e: v for layer in plate["sensor_voltages"].values() for e, v in zip(layer["elements"], layer["voltages"], strict=True)}
+def mirror_asymmetry(voltages, elements):
+    """max |V(i, NY - 1 - j) - V(i, j)| / max |V| over the sensor elements (i, j)."""
+    volts = {e: v for layer, vs in voltages.items() for e, v in zip(elements[layer], vs, strict=True)}
     assert len(volts) == 2 * 2 * NY  # two patches, two element columns each
     mirror = {e: (NY - 1 - e // NX) * NX + e % NX for e in volts}
-    err = max(abs(volts[mirror[e]] - v) for e, v in volts.items())
-    assert err <= 5e-11 * max(abs(v) for v in volts.values())
+    return max(abs(volts[mirror[e]] - v) for e, v in volts.items()) / max(abs(v) for v in volts.values())
+
+
+def test_sensor_voltages_are_symmetric_about_the_centre_line(plate):
+    """The sensor voltages of elements (i, j) and (i, NY - 1 - j) are equal, to round-off: measured 1.3e-10 of
+    max |V| on the product (its Newton stop), 5.5e-12 on the direct back end."""
+    assert mirror_asymmetry(plate["sensor_voltages"], plate["sensor_elements"]) <= 1e-9
+    assert mirror_asymmetry(plate["direct"]["sensor_voltages"], plate["sensor_elements"]) <= 5e-11
 
 
 def test_corners_deflect_more_than_mid_edge_with_a_central_dent(plate):
@@ -45,17 +50,24 @@ def test_corners_deflect_more_than_mid_edge_with_a_central_dent(plate):
     uz = {name: u[2] for name, u in plate["points"].items()}
     assert abs(uz["corner"]) > 5 * abs(uz["mid_free_edge"])
     assert uz["corner"] < 0 < uz["centre"]
-    assert plate["corner_uz_m"] == pytest.approx(uz["corner"], rel=1e-12)
+    assert plate["corner_uz_m"] == pytest.approx(plate["direct"]["points"]["corner"][2], rel=1e-12)
+
+
+def test_the_direct_back_end_cross_checks_the_points_and_voltages(plate):
+    """The product's output points and sensor voltages beside the direct back end's, within round-off."""
+    assert plate["difference"]["points"] <= 1e-8 and plate["difference"]["sensor_voltages"] <= 1e-8
 
 
 def test_figure_surface_is_the_solution_and_is_drawn(plate, tmp_path):
-    """The figure's sampled surface (4 x 4 per element, shared edges merged) passes through the output points'
-    displacements (located and interpolated independently, verification.direct.post); the picture shows it."""
+    """The figure's sampled surface (4 x 4 per element, shared edges merged; the direct back end's field) passes
+    through that back end's output points' displacements (located and interpolated independently,
+    verification.direct.post); the picture shows it."""
     surf = plate["surface"]
     assert len(surf["points"]) == (4 * NX + 1) * (4 * NY + 1) and len(surf["cells"]) == 16 * NX * NY
     for name, at in (("corner", (0.6, 0.4)), ("centre", plate["centre_at"])):
         k = np.argmin(np.hypot(surf["points"][:, 0] - at[0], surf["points"][:, 1] - at[1]))
-        assert surf["displacement"][k] == pytest.approx(plate["points"][name], rel=1e-10, abs=1e-12 * np.abs(surf["displacement"]).max())
+        assert surf["displacement"][k] == pytest.approx(plate["direct"]["points"][name], rel=1e-10,
+                                                        abs=1e-12 * np.abs(surf["displacement"]).max())
     pytest.importorskip("pyvista")
     imageio = pytest.importorskip("imageio.v3")
     case3c.plot(plate, tmp_path / case3c.PNG)

@@ -188,6 +188,7 @@ def support_blocks(scene, dm, V9, layout, edge=None, at=None):
     else:
         tol = 1e-9 * max(scene.length, scene.width)
         verts = dmesh.locate_entities(dm, 0, lambda x: (np.abs(x[0] - at[0]) <= tol) & (np.abs(x[1] - at[1]) <= tol))
+        dm.topology.create_connectivity(0, tdim)  # the vertex-to-cell links the lookup reads
         blocks = fem.locate_dofs_topological(V9, 0, verts)
     blocks = np.asarray(blocks, dtype=np.int64)
     return blocks[blocks < layout.n_vertices]

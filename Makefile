@@ -40,7 +40,7 @@ bench: setup
 verify: setup
 	$(PY) -m verification --out reports
 
-# The mutation check (about 7 minutes): each deliberate bug of verification/mutations.py in a temporary
+# The mutation check (about 20 minutes): each deliberate bug of verification/mutations.py in a temporary
 # copy of the tree, one at a time, against the fast tests with Exudyn hidden; prints the score and the
 # survivors, writes reports/mutations.md.  Run it after any change to a physics part.
 mutations: setup

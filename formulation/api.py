@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from formulation.physics.scene import Scene, SceneError, load_scene, parse_scene
+from formulation.physics.scene import Scene, SceneError, load_scene, merge, parse_scene
 from formulation.progress import progress_level
 from formulation.results import output_directory, write_outcome
 
@@ -46,16 +46,10 @@ def read_scene(source, overrides=None):
         return source
     if isinstance(source, Mapping):
         data = copy.deepcopy(dict(source))
-        return parse_scene(_merge(data, overrides) if overrides else data)
+        return parse_scene(merge(data, overrides) if overrides else data)
     if isinstance(source, (str, Path)):
         return load_scene(source, overrides)
     raise SceneError(f"read_scene: expected a path, a dict of scene tables or a Scene, got {type(source).__name__}")
-
-
-def _merge(data, overrides):
-    from formulation.physics.scene import merge
-
-    return merge(data, overrides)
 
 
 _TOKEN = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
@@ -202,8 +196,8 @@ class Simulation:
             petsc_options = _parse_petsc(petsc_options)
         self.options = Options(backend, curvature, petsc_options, progress_level(progress), jit_options)
         self.scene = read_scene(scene)
-        self.rebuilt = ["mesh", "spaces, unknowns and forms"]
         self._session = _session(self.scene, self.options, comm, extra_energy)
+        self.rebuilt = self._session.built
         self.comm = getattr(self._session, "comm", None)
 
     @property
@@ -456,7 +450,7 @@ class Solution:
     def modes(self):
         """The eigenpairs of a modal or buckling analysis, lowest first."""
         state = self._outcome.state
-        fields = getattr(state, "fields", None) or getattr(state, "shapes", None) or []
+        fields = getattr(state, "shapes", None) or []  # each back end's EigenState
         return [Mode(m["index"], m.get("frequency"), m.get("omega"), m.get("load_factor"), fields[k] if k < len(fields) else None)
                 for k, m in enumerate(self.result.get("modes", []))]
 

@@ -100,7 +100,7 @@ class FenicsxSession:
         self.scene = scene
         self.counters = SolveCounters()
         self.constants = {}  # extra-energy constants set by name (kept through a rebuild)
-        self.update(scene, "mesh")
+        self.built = self.update(scene, "mesh")  # what the first build made (Simulation.rebuilt)
 
     # ------------------------------------------------------------------ building
     def update(self, scene, level):
@@ -244,7 +244,7 @@ class EigenState:
 
     problem: object
     u: object
-    fields: list
+    shapes: list
 
 
 def _mpi_entries(problem):

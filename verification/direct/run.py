@@ -110,7 +110,7 @@ class DirectSession:
 
     def __init__(self, scene, form=None):
         self.form, self.counters = form, SolveCounters()
-        self.update(scene, "mesh")
+        self.built = self.update(scene, "mesh")  # what the first build made (Simulation.rebuilt)
 
     def update(self, scene, level):
         t0, built = time.perf_counter(), []
